@@ -1,0 +1,131 @@
+"""Loading YAML configuration files into pydantic models, with errors that name the place.
+
+Every configuration file in evoforage (morphologies, tasks, experiments, studies) is read
+through :func:`load_yaml` and validated through :func:`validate`. A bad file raises
+:class:`ConfigError`, whose message names the file, the line and the field path::
+
+    morphologies/3U.yaml:7: sensors.1.rnage: unknown field
+
+The command line turns a :class:`ConfigError` into exit code 2 before anything is written.
+
+YAML is always read with ``yaml.SafeLoader``: a configuration can never construct Python
+objects.
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+from typing import Any, TypeVar
+
+import yaml
+from pydantic import BaseModel, ValidationError
+
+ModelT = TypeVar("ModelT", bound=BaseModel)
+
+
+class ConfigError(ValueError):
+    """A configuration file (or value) is invalid. ``str(err)`` is the user-facing message."""
+
+    def __init__(self, source: str, line: int | None, field: str, message: str):
+        self.source, self.line, self.field, self.message = source, line, field, message
+        where = f"{source}:{line}" if line is not None else source
+        super().__init__(f"{where}: {field}: {message}" if field else f"{where}: {message}")
+
+
+class LoadedYaml:
+    """A parsed YAML document plus the line of every mapping key and sequence item.
+
+    ``lines`` maps a field path such as ``("sensors", 1, "range")`` to its 1-based line.
+    """
+
+    def __init__(self, data: Any, lines: dict[tuple, int], source: str, text: str):
+        self.data, self.lines, self.source, self.text = data, lines, source, text
+
+    def line_of(self, path: tuple) -> int | None:
+        """The line of ``path``, or of its nearest ancestor that has one."""
+        path = tuple(path)
+        while path:
+            if path in self.lines:
+                return self.lines[path]
+            path = path[:-1]
+        return self.lines.get((), None)
+
+
+def _collect_lines(node: yaml.Node, path: tuple, lines: dict[tuple, int]) -> None:
+    """Record the line of every mapping key and sequence item below ``node``."""
+    lines.setdefault(path, node.start_mark.line + 1)
+    if isinstance(node, yaml.MappingNode):
+        for key_node, value_node in node.value:
+            lines[path + (key_node.value,)] = key_node.start_mark.line + 1
+            _collect_lines(value_node, path + (key_node.value,), lines)
+    elif isinstance(node, yaml.SequenceNode):
+        for i, item in enumerate(node.value):
+            _collect_lines(item, path + (i,), lines)
+
+
+def load_yaml_text(text: str, source: str = "<string>") -> LoadedYaml:
+    """Parse YAML text safely; a syntax error becomes a :class:`ConfigError` with its line."""
+    try:
+        data = yaml.safe_load(text)
+        node = yaml.compose(text, Loader=yaml.SafeLoader)
+    except yaml.MarkedYAMLError as err:
+        mark = err.problem_mark or err.context_mark
+        line = mark.line + 1 if mark is not None else None
+        raise ConfigError(source, line, "", f"malformed YAML: {err.problem or err}") from None
+    except yaml.YAMLError as err:
+        raise ConfigError(source, None, "", f"malformed YAML: {err}") from None
+    lines: dict[tuple, int] = {}
+    if node is not None:
+        _collect_lines(node, (), lines)
+    return LoadedYaml(data, lines, source, text)
+
+
+def load_yaml(path: str | Path) -> LoadedYaml:
+    """Read and parse a YAML file (see :func:`load_yaml_text`)."""
+    path = Path(path)
+    try:
+        text = path.read_text(encoding="utf-8")
+    except OSError as err:
+        raise ConfigError(str(path), None, "", f"cannot read file: {err.strerror}") from None
+    return load_yaml_text(text, str(path))
+
+
+def _format_pydantic_error(err: dict) -> str:
+    kind = err.get("type", "")
+    if kind == "extra_forbidden":
+        return "unknown field"
+    if kind == "missing":
+        return "required field is missing"
+    return err.get("msg", "invalid value")
+
+
+def field_path(loc: tuple) -> str:
+    return ".".join(str(part) for part in loc)
+
+
+def validate(model: type[ModelT], data: Any, loaded: LoadedYaml | None = None,
+             prefix: tuple = ()) -> ModelT:
+    """Validate ``data`` against ``model``; the first error becomes a :class:`ConfigError`.
+
+    ``prefix`` is the path of ``data`` inside the file, used to find lines of nested parts.
+    """
+    source = loaded.source if loaded is not None else "<config>"
+    try:
+        return model.model_validate(data if data is not None else {})
+    except ValidationError as exc:
+        first = exc.errors()[0]
+        loc = prefix + tuple(first["loc"])
+        line = loaded.line_of(loc) if loaded is not None else None
+        raise ConfigError(source, line, field_path(loc), _format_pydantic_error(first)) from None
+
+
+def require_mapping(loaded: LoadedYaml, path: tuple = ()) -> dict:
+    data = loaded.data
+    for part in path:
+        data = data[part]
+    if data is None:
+        return {}
+    if not isinstance(data, dict):
+        raise ConfigError(loaded.source, loaded.line_of(path), field_path(path),
+                          "expected a mapping of fields")
+    return data

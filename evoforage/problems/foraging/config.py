@@ -1,0 +1,222 @@
+"""Configuration of the foraging world: tasks (arena, resources, physics, fitness rules) and
+morphologies (the sensors every robot carries). Both load from YAML with file:line errors.
+"""
+
+from __future__ import annotations
+
+from functools import cached_property
+from pathlib import Path
+from typing import Literal
+
+from pydantic import BaseModel, ConfigDict, Field, field_validator, model_validator
+
+from evoforage.config import ConfigError, LoadedYaml, load_yaml, load_yaml_text, validate
+
+PACKAGE_ROOT = Path(__file__).resolve().parents[3]
+MORPHOLOGY_DIR = PACKAGE_ROOT / "morphologies"
+
+SIZES = ("small", "medium", "large")
+
+
+class Strict(BaseModel):
+    model_config = ConfigDict(extra="forbid", frozen=True)
+
+
+class ResourceType(Strict):
+    side: float = Field(gt=0)
+    mass: float = Field(gt=0)
+    robots_needed: int = Field(ge=1)
+    value: float = Field(ge=0)
+
+
+DEFAULT_RESOURCE_TYPES = {
+    "small": ResourceType(side=0.4, mass=1.0, robots_needed=1, value=1.0),
+    "medium": ResourceType(side=0.6, mass=3.0, robots_needed=2, value=2.0),
+    "large": ResourceType(side=0.8, mass=6.0, robots_needed=3, value=3.0),
+}
+
+
+class PhysicsConfig(Strict):
+    """Physical parameters. Defaults follow SPEC §A; ``resource_ground_friction`` is chosen
+    so that k robots (5 N each) move a resource needing k but k - 1 cannot (see README)."""
+
+    dt: float = Field(0.1, gt=0, description="seconds per step (original: 0.1)")
+    iterations: int = Field(10, ge=1)
+    robot_radius: float = Field(0.15, gt=0)
+    robot_mass: float = Field(0.7, gt=0)
+    wheel_offset: float = Field(0.75, gt=0, le=1, description="fraction of the radius")
+    wheel_force: float = Field(2.5, gt=0, description="N per wheel")
+    max_wheel_speed: float = Field(0.5, gt=0, description="m/s, where wheel force reaches 0")
+    drive_range: tuple[float, float] = (-1.0, 1.0)
+    robot_friction: float = Field(0.7, ge=0)
+    robot_restitution: float = Field(1.0, ge=0, le=1)
+    resource_friction: float = Field(0.3, ge=0)
+    resource_restitution: float = Field(0.4, ge=0, le=1)
+    resource_ground_friction: float = Field(0.21, ge=0, description="mu against the ground")
+    gravity: float = Field(9.81, gt=0)
+
+    @field_validator("drive_range")
+    @classmethod
+    def _ordered(cls, v):
+        lo, hi = v
+        if not (-1.0 <= lo < hi <= 1.0):
+            raise ValueError("drive_range must be [lo, hi] with -1 <= lo < hi <= 1")
+        return v
+
+
+class FitnessConfig(Strict):
+    """Credit rules. Defaults are the document's; the alternatives reproduce the original."""
+
+    time_scaled_value: bool = Field(False, description="value * (1 - 0.9 t / T)")
+    bonus_rule: Literal["document", "original"] = "document"
+    bonus: float = Field(20.0, ge=0)
+    blame_growth: float = Field(1.5, gt=1.0)
+    blame_max_growths: int | None = Field(None, ge=1, description="original: 5; None: until found")
+
+
+class TaskConfig(Strict):
+    """A foraging task: arena, target strip, resources, team and episode length."""
+
+    name: str = "custom"
+    arena_size: tuple[float, float] = (20.0, 20.0)
+    target_fraction: float = Field(0.10, gt=0, lt=1)
+    target_side: Literal["bottom", "top", "left", "right"] = "bottom"
+    resources: dict[Literal["small", "medium", "large"], int] = Field(
+        default_factory=lambda: {"small": 15, "medium": 0, "large": 0})
+    resource_types: dict[Literal["small", "medium", "large"], ResourceType] = Field(
+        default_factory=lambda: dict(DEFAULT_RESOURCE_TYPES))
+    steps: int = Field(10_000, ge=1)
+    robots: int = Field(20, ge=1)
+    physics: PhysicsConfig = Field(default_factory=PhysicsConfig)
+    fitness: FitnessConfig = Field(default_factory=FitnessConfig)
+
+    @field_validator("resources")
+    @classmethod
+    def _counts(cls, v):
+        for size, n in v.items():
+            if n < 0:
+                raise ValueError(f"count of {size} resources must be >= 0")
+        if sum(v.values()) == 0:
+            raise ValueError("a task needs at least one resource")
+        return {s: v.get(s, 0) for s in SIZES}
+
+    @field_validator("resource_types")
+    @classmethod
+    def _all_types(cls, v):
+        return {**DEFAULT_RESOURCE_TYPES, **v}
+
+    @model_validator(mode="after")
+    def _fits(self):
+        w, h = self.arena_size
+        if w <= 1 or h <= 1:
+            raise ValueError("arena_size must be larger than 1 m each way")
+        return self
+
+    @property
+    def total_value(self) -> float:
+        return sum(self.resource_types[s].value * n for s, n in self.resources.items())
+
+
+BUILTIN_TASKS = {
+    "small": {"small": 15, "medium": 0, "large": 0},
+    "medium": {"small": 5, "medium": 5, "large": 5},
+    "large": {"small": 0, "medium": 5, "large": 10},
+}
+
+
+def load_task(spec: str, **overrides) -> TaskConfig:
+    """A built-in task by name (small, medium, large) or a task YAML file."""
+    if spec in BUILTIN_TASKS:
+        data = {"name": spec, "resources": BUILTIN_TASKS[spec]}
+        loaded = None
+    else:
+        loaded = load_yaml(spec)
+        data = loaded.data if loaded.data is not None else {}
+        if not isinstance(data, dict):
+            raise ConfigError(spec, 1, "", "a task file must be a mapping of fields")
+        data = dict(data)
+        data.setdefault("name", Path(spec).stem)
+    task = validate(TaskConfig, data, loaded)
+    if overrides:
+        task = task.model_copy(update={k: v for k, v in overrides.items() if v is not None})
+    return task
+
+
+class Morphology(BaseModel):
+    """The sensors every robot of a team carries."""
+
+    model_config = ConfigDict(frozen=True, arbitrary_types_allowed=True)
+    name: str
+    sensors: tuple  # validated SensorConfig instances, in file order
+    source_text: str = ""
+
+    @cached_property
+    def plugins(self):
+        """One plugin instance per sensor kind, in order of first appearance."""
+        from evoforage.problems.foraging.sensors import sensor_types
+
+        registry = sensor_types()
+        grouped: dict[str, list] = {}
+        for cfg in self.sensors:
+            grouped.setdefault(cfg.type, []).append(cfg)
+        return [registry[kind](cfgs) for kind, cfgs in grouped.items()]
+
+    @cached_property
+    def gp_inputs(self):
+        inputs = [inp for plugin in self.plugins for inp in plugin.gp_inputs()]
+        names = [i.name for i in inputs]
+        dupes = sorted({n for n in names if names.count(n) > 1})
+        if dupes:
+            raise ConfigError(self.name, None, "sensors", f"duplicate sensor names {dupes}: "
+                              "give the sensors distinct `name` fields")
+        return inputs
+
+    def has(self, kind: str) -> bool:
+        return any(cfg.type == kind for cfg in self.sensors)
+
+
+class _MorphologyFile(Strict):
+    name: str | None = None
+    description: str | None = None
+    sensors: list[dict]
+
+
+def _parse_morphology(loaded: LoadedYaml, default_name: str) -> Morphology:
+    from evoforage.problems.foraging.sensors import sensor_types
+
+    if not isinstance(loaded.data, dict):
+        raise ConfigError(loaded.source, 1, "", "a morphology file must be a mapping with `sensors`")
+    top = validate(_MorphologyFile, loaded.data, loaded)
+    registry = sensor_types()
+    configs = []
+    for i, raw in enumerate(top.sensors):
+        kind = raw.get("type")
+        if kind not in registry:
+            known = ", ".join(sorted(registry))
+            raise ConfigError(loaded.source, loaded.line_of(("sensors", i, "type")),
+                              f"sensors.{i}.type",
+                              f"unknown sensor type {kind!r} (known: {known})")
+        configs.append(validate(registry[kind].Config, raw, loaded, prefix=("sensors", i)))
+    morph = Morphology(name=top.name or default_name, sensors=tuple(configs),
+                       source_text=loaded.text)
+    try:
+        morph.plugins  # noqa: B018 - plugins check their own combination of mounts
+        morph.gp_inputs  # noqa: B018
+    except ConfigError as err:
+        raise ConfigError(loaded.source, loaded.line_of(("sensors",)), "sensors", err.message) from None
+    except ValueError as err:
+        raise ConfigError(loaded.source, loaded.line_of(("sensors",)), "sensors", str(err)) from None
+    return morph
+
+
+def load_morphology(spec: str | Path) -> Morphology:
+    """A morphology YAML file, or the name of a shipped one (``3U`` → morphologies/3U.yaml)."""
+    path = Path(spec)
+    if not path.exists() and (MORPHOLOGY_DIR / f"{spec}.yaml").exists():
+        path = MORPHOLOGY_DIR / f"{spec}.yaml"
+    return _parse_morphology(load_yaml(path), path.stem)
+
+
+def morphology_from_text(text: str, name: str = "morphology") -> Morphology:
+    """Rebuild a morphology from its YAML text (workers and the run store use this)."""
+    return _parse_morphology(load_yaml_text(text, name), name)

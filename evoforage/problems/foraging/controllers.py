@@ -1,0 +1,136 @@
+"""Controllers: map every robot's readings to wheel drives, once per step.
+
+A controller has ``reset(world, rng)`` at the start of an episode and
+``act(inputs, controlled) -> drives``, where ``inputs`` is ``(robots, gp_inputs, 4)`` (see
+``READING_COLUMNS``), ``controlled`` marks the robots not carrying a resource, and ``drives``
+is ``(robots, 2)``. Rows of robots that are not controlled are ignored by the world.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from evoforage.engine.trees import compile_tree, parse_tree
+from evoforage.problems.foraging.world import drive_towards_bearing
+from primitives.foraging import RandomSource, build_pset
+
+
+class RandomController:
+    """Random wheel drives, held for a random number of steps (mean 20)."""
+
+    def reset(self, world, rng):
+        self.rng = rng
+        self.drives = rng.uniform(-1, 1, (world.n_robots, 2))
+
+    def act(self, inputs, controlled):
+        change = self.rng.random(self.drives.shape[0]) < 0.05
+        if change.any():
+            self.drives[change] = self.rng.uniform(-1, 1, (int(change.sum()), 2))
+        return self.drives
+
+
+class HeuristicController:
+    """A hand-written forager, the baseline and sanity check.
+
+    It uses privileged knowledge, not the morphology's sensors: each robot heads for the
+    nearest free resource within ``sight`` metres (any direction), preferring ones other robots
+    already hold; otherwise it wanders, turning away from walls. The pickup heuristic carries.
+    """
+
+    def __init__(self, sight: float = 4.0):
+        self.sight = sight
+
+    def reset(self, world, rng):
+        self.world = world
+        self.rng = rng
+        self.wander = rng.uniform(-math.pi, math.pi, world.n_robots)
+        self.was_carrying = np.zeros(world.n_robots, dtype=bool)
+        self.backoff = np.zeros(world.n_robots, dtype=np.int64)
+
+    def act(self, inputs, controlled):
+        w = self.world
+        free = ~w.collected_mask & (w.n_attached < w.robots_needed)
+        rel = w.box_pos[None, :, :] - w.robot_pos[:, None, :]  # (N, M, 2)
+        dist = np.hypot(rel[..., 0], rel[..., 1]) - 2.0 * w.n_attached[None, :]
+        dist = np.where(free[None, :] & (np.hypot(rel[..., 0], rel[..., 1]) < self.sight),
+                        dist, np.inf)
+        target = np.argmin(dist, axis=1)
+        seen = np.isfinite(dist[np.arange(w.n_robots), target])
+        goal = np.arctan2(rel[np.arange(w.n_robots), target, 1], rel[np.arange(w.n_robots), target, 0])
+        # wander: a slowly drifting heading, pushed back towards the centre near walls
+        self.wander += self.rng.normal(0, 0.3, w.n_robots)
+        centre = np.array(w.task.arena_size) / 2 - w.robot_pos
+        near_wall = ((w.robot_pos < 1.0) | (w.robot_pos > np.array(w.task.arena_size) - 1.0)).any(1)
+        self.wander = np.where(near_wall, np.arctan2(centre[:, 1], centre[:, 0]), self.wander)
+        heading = np.where(seen, goal, self.wander)
+        bearing = heading - w.robot_angle
+        # heading-first: a pickup sensor is at the front, so turn round rather than reverse
+        bearing = (bearing + math.pi) % (2 * math.pi) - math.pi
+        drives = drive_towards_bearing(bearing)
+        turn = np.abs(bearing) > math.pi / 2
+        drives[turn] = np.where(bearing[turn, None] > 0, [[-1.0, 1.0]], [[1.0, -1.0]])
+        # just delivered: back away for a moment instead of nudging the load back out
+        carrying = w.attached_to >= 0
+        self.backoff[self.was_carrying & ~carrying] = 15
+        self.was_carrying = carrying
+        backing = self.backoff > 0
+        drives[backing] = -1.0
+        self.backoff[backing] -= 1
+        return drives
+
+
+class TreeTeamController:
+    """One compiled GP tree per robot (heterogeneous) or one for all (homogeneous).
+
+    Trees are given as strings and parsed against the morphology's primitive set; compiled
+    functions are cached per controller, so a worker compiles each distinct tree once.
+    """
+
+    def __init__(self, morphology, tree_strings: list[str], max_depth: int = 7,
+                 pset_options: dict | None = None):
+        self.random_source = RandomSource()
+        self.pset = build_pset(morphology.gp_inputs, self.random_source, max_depth=max_depth,
+                               **(pset_options or {}))
+        self.kinds = [inp.gp_type for inp in morphology.gp_inputs]
+        self._compiled: dict[str, object] = {}
+        self.set_trees(tree_strings)
+
+    def compiled(self, text: str):
+        fn = self._compiled.get(text)
+        if fn is None:
+            fn = compile_tree(parse_tree(text, self.pset), self.pset)
+            self._compiled[text] = fn
+        return fn
+
+    def set_trees(self, tree_strings: list[str]) -> None:
+        self.tree_strings = list(tree_strings)
+        self.functions = [self.compiled(t) for t in self.tree_strings]
+
+    def reset(self, world, rng):
+        if len(self.functions) not in (1, world.n_robots):
+            raise ValueError(f"{len(self.functions)} trees for {world.n_robots} robots")
+        self.random_source.rng = rng
+        self.functions_per_robot = (self.functions * world.n_robots
+                                    if len(self.functions) == 1 else self.functions)
+        self.drives = np.zeros((world.n_robots, 2))
+        self.boolean = [k == "Boolean" for k in self.kinds]
+
+    def act(self, inputs, controlled):
+        drives = self.drives
+        boolean = self.boolean
+        rows = inputs.tolist()
+        for i in np.flatnonzero(controlled):
+            args = [bool(r[0]) if b else tuple(r) for r, b in zip(rows[i], boolean)]
+            drives[i] = self.functions_per_robot[i](*args)
+        return drives
+
+
+def make_controller(spec: str, morphology, **kwargs):
+    """``random``, ``heuristic``; ``run:ID`` is resolved by the CLI through the run store."""
+    if spec == "random":
+        return RandomController()
+    if spec == "heuristic":
+        return HeuristicController()
+    raise ValueError(f"unknown controller {spec!r} (random, heuristic, run:RUN_ID)")

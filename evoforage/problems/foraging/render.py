@@ -1,0 +1,112 @@
+"""Drawing episodes with matplotlib: a PNG of one moment or a GIF of the whole episode.
+
+Walls, the target area, robots (with their sensor cones; carrying robots outlined), resources
+coloured by state (free, held, collected) and, for GIFs, short trails.
+"""
+
+from __future__ import annotations
+
+import math
+from pathlib import Path
+
+import matplotlib
+
+matplotlib.use("Agg")
+import matplotlib.pyplot as plt  # noqa: E402
+from matplotlib.animation import PillowWriter  # noqa: E402
+from matplotlib.patches import Circle, Polygon, Rectangle, Wedge  # noqa: E402
+
+from evoforage.problems.foraging.sensors.base import ConeSensorConfig  # noqa: E402
+
+COLOURS = {"free": "#c98b2b", "held": "#d1495b", "collected": "#2e8b57",
+           "robot": "#1f4e79", "target": "#cfe8d5", "cone": "#7fb3d5"}
+
+
+class Frame:
+    """A copy of what is drawn, so GIF frames can be collected while the episode runs."""
+
+    def __init__(self, world):
+        self.robot_pos = world.robot_pos.copy()
+        self.robot_angle = world.robot_angle.copy()
+        self.corners = world.box_corners.copy()
+        self.collected = world.collected_mask.copy()
+        self.held = world.n_attached > 0
+        self.carrying = world.attached_to >= 0
+        self.step = world.step_count
+
+
+def _draw(ax, world, frame: Frame, trails=None, title: str = ""):
+    w, h = world.task.arena_size
+    ax.clear()
+    ax.set_xlim(-0.3, w + 0.3)
+    ax.set_ylim(-0.3, h + 0.3)
+    ax.set_aspect("equal")
+    ax.set_xticks([])
+    ax.set_yticks([])
+    axis, line, below = world.target_axis, world.target_line, world.target_below
+    if axis == 1:
+        y0, y1 = (0, line) if below else (line, h)
+        ax.add_patch(Rectangle((0, y0), w, y1 - y0, color=COLOURS["target"], zorder=0))
+    else:
+        x0, x1 = (0, line) if below else (line, w)
+        ax.add_patch(Rectangle((x0, 0), x1 - x0, h, color=COLOURS["target"], zorder=0))
+    ax.add_patch(Rectangle((0, 0), w, h, fill=False, lw=2.5, ec="black"))
+    r = world.params.robot_radius
+    cones = [c for c in world.morphology.sensors if isinstance(c, ConeSensorConfig)]
+    for i in range(world.n_robots):
+        x, y = frame.robot_pos[i]
+        theta = frame.robot_angle[i]
+        if not frame.carrying[i]:
+            for c in cones:
+                d = theta + math.radians(c.bearing)
+                ox, oy = x + r * math.cos(d), y + r * math.sin(d)
+                ax.add_patch(Wedge((ox, oy), c.range, math.degrees(d) - c.fov / 2,
+                                   math.degrees(d) + c.fov / 2, color=COLOURS["cone"],
+                                   alpha=0.12, lw=0, zorder=1))
+        if trails is not None and len(trails[i]) > 1:
+            xs, ys = zip(*trails[i])
+            ax.plot(xs, ys, color=COLOURS["robot"], alpha=0.3, lw=0.8, zorder=2)
+        ax.add_patch(Circle((x, y), r, color=COLOURS["robot"], zorder=3,
+                            ec="#ffbf00" if frame.carrying[i] else "none", lw=1.5))
+        ax.plot([x, x + r * math.cos(theta)], [y, y + r * math.sin(theta)], color="white",
+                lw=1, zorder=4)
+    for b in range(world.n_resources):
+        state = "collected" if frame.collected[b] else ("held" if frame.held[b] else "free")
+        ax.add_patch(Polygon(frame.corners[b], closed=True, color=COLOURS[state], zorder=3))
+    ax.set_title(title or f"{world.task.name} · {world.morphology.name} · step {frame.step}",
+                 fontsize=9)
+
+
+def render_png(world, path: str | Path, title: str = "") -> None:
+    fig, ax = plt.subplots(figsize=(6, 6), dpi=110)
+    _draw(ax, world, Frame(world), title=title)
+    fig.tight_layout()
+    fig.savefig(path)
+    plt.close(fig)
+
+
+class GifRecorder:
+    """Collects a frame every ``every`` steps (pass as ``on_step``), then writes a GIF."""
+
+    def __init__(self, every: int = 20, trail: int = 30):
+        self.every, self.trail = every, trail
+        self.frames: list[Frame] = []
+        self.world = None
+
+    def __call__(self, world) -> None:
+        self.world = world
+        if world.step_count % self.every == 0 or world.done:
+            self.frames.append(Frame(world))
+
+    def save(self, path: str | Path, fps: int = 12) -> None:
+        if not self.frames:
+            raise ValueError("no frames recorded")
+        fig, ax = plt.subplots(figsize=(5, 5), dpi=80)
+        writer = PillowWriter(fps=fps)
+        with writer.saving(fig, str(path), dpi=80):
+            for k, frame in enumerate(self.frames):
+                trails = [[tuple(f.robot_pos[i]) for f in self.frames[max(0, k - self.trail):k + 1]]
+                          for i in range(self.world.n_robots)]
+                _draw(ax, self.world, frame, trails)
+                writer.grab_frame()
+        plt.close(fig)

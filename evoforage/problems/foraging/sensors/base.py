@@ -1,0 +1,156 @@
+"""The sensor plugin interface.
+
+A sensor plugin is a class with three things:
+
+* ``Config``: a pydantic model of one mounted sensor, as written in a morphology YAML file
+  (``type`` plus the plugin's own parameters; unknown fields are rejected);
+* ``measure(state)``: the readings of *every* mount of this kind on *every* robot at once,
+  as one float array of shape ``(robots, mounts, 4)`` whose columns are :data:`READING_COLUMNS`;
+* ``gp_inputs()``: the GP variables the sensor gives a controller tree, one per mount, each
+  with the name of its GP type (``ProximityReading``, ``TypedProximityReading``, ``Boolean``).
+
+A morphology holds one plugin instance per sensor kind, built from all mounts of that kind,
+so a kernel runs once per kind per step, not once per mount. A plugin may also implement
+``install(world)`` to add physics of its own (the pickup sensor does).
+
+Third-party plugins register under the ``evoforage.sensors`` entry-point group::
+
+    [project.entry-points."evoforage.sensors"]
+    sonar = "mypkg.sonar:SonarSensor"
+
+Example, a forward-looking sensor that reports how far the robot is from the arena centre::
+
+    class CentreConfig(SensorConfig):
+        type: Literal["centre"] = "centre"
+
+    class CentreSensor(Sensor):
+        type_name = "centre"
+        Config = CentreConfig
+
+        def measure(self, state):
+            out = self.empty(state)
+            centre = np.array(state.arena_size) / 2
+            out[:, 0, 0] = np.linalg.norm(state.robot_pos - centre, axis=1) / 10
+            return out
+
+        def gp_inputs(self):
+            return [GPInput("CENTRE", "ProximityReading")]
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from typing import TYPE_CHECKING, ClassVar
+
+import numpy as np
+from pydantic import BaseModel, ConfigDict, Field
+
+if TYPE_CHECKING:  # pragma: no cover
+    from evoforage.problems.foraging.world import ForagingWorld, WorldState
+
+#: Columns of a reading record: the value the controller sees, the raw measurement
+#: (distance for cone sensors, footprint fraction for the target-area sensor), the sensor's
+#: bearing relative to the robot's heading (radians), and the detected object's kind code.
+READING_COLUMNS = ("value", "raw", "bearing", "kind")
+
+
+class SensorConfig(BaseModel):
+    """Base of every sensor's configuration model: unknown fields are errors."""
+
+    model_config = ConfigDict(extra="forbid", frozen=True)
+    type: str
+    name: str | None = Field(default=None, description="GP variable name; derived if omitted")
+
+
+class ConeSensorConfig(SensorConfig):
+    """A sensor with a cone of view on the robot's rim."""
+
+    bearing: float = Field(0.0, ge=0.0, lt=360.0, description="degrees, counter-clockwise")
+    fov: float = Field(gt=0.0, le=360.0, description="field of view, degrees")
+    range: float = Field(gt=0.0, description="metres")
+
+
+@dataclass(frozen=True)
+class GPInput:
+    """One variable a sensor gives the controller tree."""
+
+    name: str
+    gp_type: str
+
+
+class Sensor:
+    """Base class of sensor plugins (see the module docstring)."""
+
+    type_name: ClassVar[str]
+    Config: ClassVar[type[SensorConfig]]
+    #: short prefix for derived GP variable names, e.g. "U" gives U0, U90, ...
+    prefix: ClassVar[str] = "S"
+
+    def __init__(self, configs: list[SensorConfig]):
+        self.configs = list(configs)
+
+    @property
+    def n_mounts(self) -> int:
+        return len(self.configs)
+
+    def empty(self, state: "WorldState") -> np.ndarray:
+        return np.zeros((state.robot_pos.shape[0], self.n_mounts, 4))
+
+    def measure(self, state: "WorldState") -> np.ndarray:
+        """Readings for all robots and mounts, shape (robots, mounts, 4)."""
+        raise NotImplementedError
+
+    def gp_inputs(self) -> list[GPInput]:
+        return []
+
+    def install(self, world: "ForagingWorld") -> None:
+        """Add physics of the sensor's own to a freshly built world (optional)."""
+
+    def variable_names(self) -> list[str]:
+        """GP variable names, one per mount: the configured name or prefix + bearing."""
+        names = []
+        for cfg in self.configs:
+            if cfg.name:
+                names.append(cfg.name)
+            else:
+                bearing = getattr(cfg, "bearing", None)
+                suffix = "" if bearing is None else f"{bearing:g}"
+                names.append(f"{self.prefix}{suffix}")
+        return names
+
+
+class ConeSensor(Sensor):
+    """Shared machinery of cone sensors: the numba kernel over all robots and mounts."""
+
+    def __init__(self, configs):
+        super().__init__(configs)
+        self.bearing = np.radians([c.bearing for c in self.configs]).astype(np.float64)
+        self.half_fov = np.radians([c.fov / 2.0 for c in self.configs]).astype(np.float64)
+        self.range = np.array([c.range for c in self.configs], dtype=np.float64)
+        self._dist = None
+        self._kind = None
+
+    def cone_distances(self, state: "WorldState") -> tuple[np.ndarray, np.ndarray]:
+        from evoforage.problems.foraging.geometry import sense_cones
+
+        n = state.robot_pos.shape[0]
+        if self._dist is None or self._dist.shape[0] != n:
+            self._dist = np.empty((n, self.n_mounts))
+            self._kind = np.empty((n, self.n_mounts), dtype=np.int64)
+        sense_cones(state.robot_pos, state.robot_angle, state.robot_radius, self.bearing,
+                    self.half_fov, self.range, state.box_corners, state.box_half,
+                    state.arena_size[0], state.arena_size[1], self._dist, self._kind)
+        return self._dist, self._kind
+
+    def fill_record(self, out, dist, kind, value):
+        out[:, :, 0] = value
+        out[:, :, 1] = np.where(np.isfinite(dist), dist, self.range)
+        out[:, :, 2] = self.bearing
+        out[:, :, 3] = kind
+        return out
+
+
+def wrap_angle(a):
+    """Wrap to (-pi, pi]."""
+    return (np.asarray(a) + math.pi) % (2 * math.pi) - math.pi

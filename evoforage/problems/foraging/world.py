@@ -1,0 +1,381 @@
+"""The foraging world: differential-drive robots push square resources into a target strip.
+
+Top-down pymunk physics (no gravity). Friction against the ground is modelled the usual
+pymunk way, with joints to a body that does not move:
+
+* every resource has a pivot and a gear joint to the static body whose maximum force
+  (torque) is its Coulomb friction mu * m * g, so it only moves when pushed harder than that;
+* every robot has a pivot and a gear joint to a kinematic *control body* whose velocity is set
+  from the wheel commands each step; the joints' maximum force is the wheels' total force
+  (2 x 2.5 N), so a robot is a force-limited velocity servo: it reaches the commanded speed
+  when free, pushes with at most 5 N when blocked, and resists sideways sliding.
+
+From these two rules the table of SPEC §A follows: a resource needing k robots is heavier than
+k - 1 robots can push, and lighter than k can (tested in ``tests/test_physics.py``).
+
+Usage::
+
+    world = ForagingWorld(load_task("medium"), load_morphology("3U"))
+    result = world.run_episode(HeuristicController(), seed=1)
+    print(result.team_fitness, result.collected)
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+
+import numpy as np
+import pymunk
+import pymunk.batch as pbatch
+
+from evoforage.problems.foraging.config import SIZES, Morphology, TaskConfig
+from evoforage.problems.foraging.fitness import CreditLedger, team_fitness
+from evoforage.problems.foraging.geometry import box_corners
+
+
+@dataclass
+class WorldState:
+    """What sensors read: numpy views of the world after the last physics step."""
+
+    robot_pos: np.ndarray
+    robot_angle: np.ndarray
+    robot_radius: float
+    box_corners: np.ndarray
+    box_half: np.ndarray
+    arena_size: tuple[float, float]
+    target_line: float
+    target_axis: int  # 0: x, 1: y
+    target_below: bool  # the target area is where coordinate < target_line
+
+    def target_depth(self, points: np.ndarray) -> np.ndarray:
+        """Signed distance of points into the target area (positive inside)."""
+        coord = points[..., self.target_axis]
+        return (self.target_line - coord) if self.target_below else (coord - self.target_line)
+
+
+@dataclass
+class EpisodeResult:
+    """The outcome of one episode. ``events`` lists collections and knock-outs."""
+
+    seed: int
+    steps: int
+    finished: bool
+    team_fitness: float
+    individual_fitness: list[float]
+    collected: dict[str, int]
+    knocked_out: dict[str, int]
+    events: list[dict] = field(default_factory=list)
+
+    def to_dict(self) -> dict:
+        return {"seed": self.seed, "steps": self.steps, "finished": self.finished,
+                "team_fitness": self.team_fitness,
+                "individual_fitness": self.individual_fitness,
+                "collected": self.collected, "knocked_out": self.knocked_out,
+                "events": self.events}
+
+
+def drive_towards_bearing(bearing: np.ndarray) -> np.ndarray:
+    """Wheel drives (left, right) that head for ``bearing`` (radians, 0 ahead, CCW positive).
+
+    Targets in front are driven at forwards, targets behind backwards (no turning round),
+    as the document's Figure 5: forward f = cos b, turn t = sin b, wheels (f - t, f + t)
+    scaled so the faster wheel runs at full drive.
+    """
+    b = np.asarray(bearing, dtype=np.float64)
+    f, t = np.cos(b), np.sin(b)
+    behind = f < 0
+    # driving backwards: the rear is the front, so the turn needed flips sign
+    left = np.where(behind, f + t, f - t)
+    right = np.where(behind, f - t, f + t)
+    scale = np.maximum(np.maximum(np.abs(left), np.abs(right)), 1e-12)
+    return np.stack([left / scale, right / scale], axis=-1)
+
+
+class ForagingWorld:
+    """One arena for a task and morphology. :meth:`reset` builds a fresh episode from a seed."""
+
+    COLLISION_ROBOT = 1
+    COLLISION_RESOURCE = 2
+    COLLISION_PICKUP = 3
+    COLLISION_WALL = 4
+
+    def __init__(self, task: TaskConfig, morphology: Morphology):
+        self.task = task
+        self.morphology = morphology
+        self.params = task.physics
+        self.n_robots = task.robots
+        sizes = [s for s in SIZES for _ in range(task.resources[s])]
+        self.resource_sizes = sizes
+        self.resource_types = [task.resource_types[s] for s in sizes]
+        self.n_resources = len(sizes)
+        self.box_half = np.array([rt.side / 2 for rt in self.resource_types])
+        self.robots_needed = np.array([rt.robots_needed for rt in self.resource_types])
+        self.values = np.array([rt.value for rt in self.resource_types])
+        self.gp_inputs = morphology.gp_inputs
+        self.n_inputs = len(self.gp_inputs)
+        self.pickup = self.morphology.has("pickup")
+        w, h = task.arena_size
+        side = task.target_side
+        self.target_axis = 1 if side in ("bottom", "top") else 0
+        extent = h if self.target_axis == 1 else w
+        self.target_below = side in ("bottom", "left")
+        depth = task.target_fraction * extent
+        self.target_line = depth if self.target_below else extent - depth
+        # direction a loaded robot heads in: straight into the strip
+        self.target_direction = {"bottom": -math.pi / 2, "top": math.pi / 2,
+                                 "left": math.pi, "right": 0.0}[side]
+        self.space: pymunk.Space | None = None
+
+    # ------------------------------------------------------------------ building
+    def _place(self, rng: np.random.Generator, radius: float, placed: list, region) -> tuple:
+        """Rejection-sample a centre in ``region`` clear of everything already placed."""
+        (x0, x1), (y0, y1) = region
+        for _ in range(10_000):
+            p = (rng.uniform(x0 + radius, x1 - radius), rng.uniform(y0 + radius, y1 - radius))
+            if all((p[0] - q[0]) ** 2 + (p[1] - q[1]) ** 2 > (radius + r + 0.05) ** 2
+                   for q, r in placed):
+                placed.append((p, radius))
+                return p
+        raise RuntimeError("could not place all objects: the arena is too crowded")
+
+    def reset(self, seed: int) -> None:
+        """Build the episode for ``seed``: a fresh space, so nothing carries over."""
+        self.seed = int(seed)
+        rng = np.random.default_rng(self.seed)
+        self.rng = rng
+        p = self.params
+        w, h = self.task.arena_size
+        space = pymunk.Space()
+        space.iterations = p.iterations
+        self.space = space
+        self.touching: set[tuple[int, int]] = set()  # (robot, resource) pickup contacts
+
+        walls = [((0, 0), (w, 0)), ((w, 0), (w, h)), ((w, h), (0, h)), ((0, h), (0, 0))]
+        for a, b in walls:
+            seg = pymunk.Segment(space.static_body, a, b, 0.05)
+            seg.friction, seg.elasticity = 0.5, 0.5
+            seg.collision_type = self.COLLISION_WALL
+            space.add(seg)
+
+        # resources outside the target area; robots anywhere
+        placed: list = []
+        free_region = [(0.0, w), (0.0, h)]
+        if self.target_below:
+            free_region[self.target_axis] = (self.target_line, (w, h)[self.target_axis])
+        else:
+            free_region[self.target_axis] = (0.0, self.target_line)
+        box_pos = [self._place(rng, hb * math.sqrt(2), placed, free_region) for hb in self.box_half]
+        box_angle = rng.uniform(0, 2 * math.pi, self.n_resources)
+        robot_pos = [self._place(rng, p.robot_radius, placed, [(0.0, w), (0.0, h)])
+                     for _ in range(self.n_robots)]
+        robot_angle = rng.uniform(0, 2 * math.pi, self.n_robots)
+
+        # body order matters: batch reads come back in insertion order
+        self.robot_bodies, self.control_bodies, self.resource_bodies = [], [], []
+        moment = pymunk.moment_for_circle(p.robot_mass, 0, p.robot_radius)
+        total_force = 2 * p.wheel_force
+        turn_torque = 2 * p.wheel_force * p.wheel_offset * p.robot_radius
+        for i in range(self.n_robots):
+            body = pymunk.Body(p.robot_mass, moment)
+            body.position, body.angle = robot_pos[i], float(robot_angle[i])
+            shape = pymunk.Circle(body, p.robot_radius)
+            shape.friction, shape.elasticity = p.robot_friction, p.robot_restitution
+            shape.collision_type = self.COLLISION_ROBOT
+            space.add(body, shape)
+            self.robot_bodies.append(body)
+        for i in range(self.n_robots):
+            ctrl = pymunk.Body(body_type=pymunk.Body.KINEMATIC)
+            ctrl.position = robot_pos[i]
+            space.add(ctrl)
+            pivot = pymunk.PivotJoint(ctrl, self.robot_bodies[i], (0, 0), (0, 0))
+            pivot.max_bias, pivot.max_force = 0, total_force
+            gear = pymunk.GearJoint(ctrl, self.robot_bodies[i], 0, 1)
+            gear.max_bias, gear.max_force = 0, turn_torque
+            space.add(pivot, gear)
+            self.control_bodies.append(ctrl)
+        g = p.gravity
+        for b, rt in enumerate(self.resource_types):
+            body = pymunk.Body(rt.mass, pymunk.moment_for_box(rt.mass, (rt.side, rt.side)))
+            body.position, body.angle = box_pos[b], float(box_angle[b])
+            shape = pymunk.Poly.create_box(body, (rt.side, rt.side))
+            shape.friction, shape.elasticity = p.resource_friction, p.resource_restitution
+            shape.collision_type = self.COLLISION_RESOURCE
+            shape.resource_index = b
+            space.add(body, shape)
+            friction = p.resource_ground_friction * rt.mass * g
+            pivot = pymunk.PivotJoint(space.static_body, body, (0, 0), (0, 0))
+            pivot.max_bias, pivot.max_force = 0, friction
+            # mean lever arm of a uniformly loaded square is about 0.383 side
+            gear = pymunk.GearJoint(space.static_body, body, 0, 1)
+            gear.max_bias, gear.max_force = 0, friction * 0.383 * rt.side
+            space.add(pivot, gear)
+            self.resource_bodies.append(body)
+
+        for plugin in self.morphology.plugins:
+            plugin.install(self)
+
+        n, m = self.n_robots, self.n_resources
+        self.attached_to = np.full(n, -1, dtype=np.int64)  # resource index or -1
+        self.welds: dict[int, tuple] = {}
+        self.n_attached = np.zeros(m, dtype=np.int64)
+        self.collected_mask = np.zeros(m, dtype=bool)
+        self.ledger = CreditLedger(n, self.task.fitness, self.task.steps)
+        self.step_count = 0
+        self.done = False
+        self._read_buffer = pbatch.Buffer()
+        self._write_buffer = pbatch.Buffer()
+        self._read_fields = (pbatch.BodyFields.ANGLE | pbatch.BodyFields.POSITION
+                             | pbatch.BodyFields.VELOCITY | pbatch.BodyFields.ANGULAR_VELOCITY)
+        self._write_fields = pbatch.BodyFields.VELOCITY | pbatch.BodyFields.ANGULAR_VELOCITY
+        self._read_state()
+
+    # ------------------------------------------------------------------ state
+    def _read_state(self) -> None:
+        buf = self._read_buffer
+        buf.clear()
+        pbatch.get_space_bodies(self.space, self._read_fields, buf)
+        rec = np.frombuffer(buf.float_buf(), dtype=np.float64).reshape(-1, 6)
+        n, m = self.n_robots, self.n_resources
+        self._records = rec.copy()
+        self.robot_angle = self._records[:n, 0]
+        self.robot_pos = self._records[:n, 1:3]
+        self.box_angle = self._records[2 * n:2 * n + m, 0]
+        self.box_pos = self._records[2 * n:2 * n + m, 1:3]
+        self.box_corners = box_corners(self.box_pos, self.box_angle, self.box_half)
+        self.state = WorldState(self.robot_pos, self.robot_angle, self.params.robot_radius,
+                                self.box_corners, self.box_half, self.task.arena_size,
+                                self.target_line, self.target_axis, self.target_below)
+
+    def sense(self) -> np.ndarray:
+        """All GP inputs of all robots: shape (robots, inputs, 4), see READING_COLUMNS."""
+        parts = [plugin.measure(self.state) for plugin in self.morphology.plugins]
+        parts = [p for p, plugin in zip(parts, self.morphology.plugins) if plugin.gp_inputs()]
+        if not parts:
+            return np.zeros((self.n_robots, 0, 4))
+        return np.concatenate(parts, axis=1)
+
+    @property
+    def controlled(self) -> np.ndarray:
+        """Robots whose controller runs this step (those not carrying a resource)."""
+        return self.attached_to < 0
+
+    # ------------------------------------------------------------------ stepping
+    def step(self, drives: np.ndarray) -> None:
+        """Advance one step. ``drives`` (robots, 2) are the controllers' wheel commands;
+        robots carrying a resource follow the pickup heuristic instead."""
+        p = self.params
+        n = self.n_robots
+        drives = np.clip(np.asarray(drives, dtype=np.float64), *p.drive_range)
+        left, right = drives[:, 0], drives[:, 1]
+        speed = 0.5 * (left + right) * p.max_wheel_speed
+        omega = (right - left) * p.max_wheel_speed / (2 * p.wheel_offset * p.robot_radius)
+        rec = self._records
+        ctrl = rec[n:2 * n]
+        ctrl[:, 3] = speed * np.cos(self.robot_angle)
+        ctrl[:, 4] = speed * np.sin(self.robot_angle)
+        ctrl[:, 5] = omega
+        carrying = self.attached_to >= 0
+        if carrying.any():
+            # The pickup heuristic: a carrying robot steers so that its load heads straight
+            # for the target area. Welded robots face every way, so this is modelled as the
+            # robot's full drive force pointing at the target, without turning the load.
+            ctrl[carrying, 3] = p.max_wheel_speed * math.cos(self.target_direction)
+            ctrl[carrying, 4] = p.max_wheel_speed * math.sin(self.target_direction)
+            ctrl[carrying, 5] = 0.0
+        self._write_buffer.set_float_buf(np.ascontiguousarray(rec[:, 3:6]).ravel())
+        pbatch.set_space_bodies(self.space, self._write_fields, self._write_buffer)
+        self.space.step(p.dt)
+        self.step_count += 1
+        self._read_state()
+        if self.pickup:
+            self._attach_touching()
+        self._update_collection()
+
+    def _attach_touching(self) -> None:
+        for robot, res in sorted(self.touching):
+            if (self.attached_to[robot] < 0 and not self.collected_mask[res]
+                    and self.n_attached[res] < self.robots_needed[res]):
+                self._weld(robot, res)
+
+    def _weld(self, robot: int, res: int) -> None:
+        rb, bb = self.robot_bodies[robot], self.resource_bodies[res]
+        pivot = pymunk.PivotJoint(rb, bb, rb.position)
+        pivot.collide_bodies = False
+        gear = pymunk.GearJoint(rb, bb, bb.angle - rb.angle, 1.0)
+        self.space.add(pivot, gear)
+        self.welds[robot] = (pivot, gear)
+        self.attached_to[robot] = res
+        self.n_attached[res] += 1
+
+    def _release(self, robot: int) -> None:
+        res = self.attached_to[robot]
+        self.space.remove(*self.welds.pop(robot))
+        self.attached_to[robot] = -1
+        self.n_attached[res] -= 1
+
+    def _update_collection(self) -> None:
+        depth = self.state.target_depth(self.box_corners)  # (M, 4)
+        inside = (depth >= 0).all(axis=1)
+        changed = np.nonzero(inside != self.collected_mask)[0]
+        for res in changed:
+            res = int(res)
+            if inside[res]:
+                participants = self._participants(res)
+                for robot in np.nonzero(self.attached_to == res)[0]:
+                    self._release(int(robot))
+                self.ledger.collect(res, self.resource_sizes[res], float(self.values[res]),
+                                    participants, self.step_count)
+            else:
+                self.ledger.knock_out(res, self.resource_sizes[res], self._participants(res),
+                                      self.step_count)
+        self.collected_mask = inside
+        if inside.all() or self.step_count >= self.task.steps:
+            self.done = True
+
+    def _participants(self, res: int) -> list[int]:
+        """Robots attached to the resource; else those inside a growing blame box."""
+        attached = np.nonzero(self.attached_to == res)[0]
+        if attached.size:
+            return [int(r) for r in attached]
+        cfg = self.task.fitness
+        c, s = math.cos(self.box_angle[res]), math.sin(self.box_angle[res])
+        rel = self.robot_pos - self.box_pos[res]
+        local = np.abs(np.stack([c * rel[:, 0] + s * rel[:, 1], -s * rel[:, 0] + c * rel[:, 1]], 1))
+        half = self.box_half[res]
+        limit = cfg.blame_max_growths if cfg.blame_max_growths is not None else 10_000
+        max_half = max(self.task.arena_size) * 1.5
+        for _ in range(limit):
+            half *= cfg.blame_growth
+            inside = np.nonzero((local <= half).all(axis=1))[0]
+            if inside.size:
+                return [int(r) for r in inside]
+            if half > max_half:
+                break
+        return []
+
+    # ------------------------------------------------------------------ episodes
+    def run_episode(self, controller, seed: int, steps: int | None = None,
+                    on_step=None) -> EpisodeResult:
+        """Reset with ``seed``, run ``controller`` until done, and score the episode."""
+        self.reset(seed)
+        limit = self.task.steps if steps is None else min(steps, self.task.steps)
+        controller.reset(self, np.random.default_rng([self.seed, 1]))
+        while not self.done and self.step_count < limit:
+            self.step(controller.act(self.sense(), self.controlled))
+            if on_step is not None:
+                on_step(self)
+        return self.result()
+
+    def result(self) -> EpisodeResult:
+        ledger = self.ledger
+        finished = bool(self.collected_mask.all())
+        return EpisodeResult(
+            seed=self.seed, steps=self.step_count, finished=finished,
+            team_fitness=team_fitness(ledger.individual.sum(), self.task.total_value,
+                                      finished, self.step_count, self.task.steps,
+                                      self.task.fitness),
+            individual_fitness=[float(x) for x in ledger.individual],
+            collected={s: int(sum(1 for r, z in enumerate(self.resource_sizes)
+                                  if z == s and self.collected_mask[r])) for s in SIZES},
+            knocked_out=dict(ledger.knocked_out), events=list(ledger.events))

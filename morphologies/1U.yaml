@@ -1,0 +1,7 @@
+# Morphology 1U (SPEC §A). Bearings in degrees, counter-clockwise, 0 = straight ahead.
+name: 1U
+sensors:
+  - type: ultrasonic
+    bearing: 0
+  - type: target_area
+  - type: pickup

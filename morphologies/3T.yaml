@@ -1,0 +1,11 @@
+# Morphology 3T (SPEC §A). Bearings in degrees, counter-clockwise, 0 = straight ahead.
+name: 3T
+sensors:
+  - type: typed
+    bearing: 0
+  - type: typed
+    bearing: 90
+  - type: typed
+    bearing: 270
+  - type: target_area
+  - type: pickup
