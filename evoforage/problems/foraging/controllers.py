@@ -100,6 +100,8 @@ class TreeTeamController:
     def compiled(self, text: str):
         fn = self._compiled.get(text)
         if fn is None:
+            if len(self._compiled) > 20_000:  # old generations' trees: let them go
+                self._compiled.clear()
             fn = compile_tree(parse_tree(text, self.pset), self.pset)
             self._compiled[text] = fn
         return fn

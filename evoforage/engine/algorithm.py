@@ -1,0 +1,224 @@
+"""The generational loop: evaluate, record, select, keep the elite, breed. Short on purpose.
+
+A *problem* gives the engine four things and the engine asks for nothing else:
+
+* ``psets``: one :class:`TypedPrimitiveSet` per tree of an individual;
+* ``make_tasks(population, generation, rng)``: plain, picklable evaluation tasks;
+* ``evaluate``: a module-level function of one task, run by any executor;
+* ``assign(population, tasks, outcomes)``: sets each individual's fitness (``nan`` when all its
+  evaluations failed) and returns per-generation records for the store;
+
+plus ``direction``, ``"max"`` or ``"min"``.
+
+Usage::
+
+    state = initial_state(problem, params, seed=1)
+    for record in run_generations(problem, params, state, executor):
+        store.write_generation(run_id, record)      # one transaction, with the checkpoint
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+from typing import Any, Callable, Iterator, Protocol
+
+import numpy as np
+from pydantic import BaseModel, ConfigDict, Field, model_validator
+
+from evoforage.engine.psets import TypedPrimitiveSet
+from evoforage.engine.rng import generator_state, restore_generator, run_generator
+from evoforage.engine.trees import (
+    Individual, parse_tree, ramped_half_and_half, subtree_crossover, subtree_mutation,
+)
+
+
+class GPParams(BaseModel):
+    """GP settings; the defaults are the document's (the ``paper`` preset)."""
+
+    model_config = ConfigDict(extra="forbid", frozen=True)
+    population: int = Field(700, ge=2)
+    generations: int = Field(70, ge=1)
+    tournament_size: int = Field(7, ge=1)
+    elitism: float = Field(0.25, ge=0, lt=1)
+    crossover: float = Field(0.9, ge=0, le=1)
+    mutation: float = Field(0.1, ge=0, le=1)
+    max_depth: int = Field(7, ge=1)
+    init_min_depth: int = Field(2, ge=0)
+    init_max_depth: int = Field(5, ge=0)
+    mutation_depth: int = Field(4, ge=0, description="height of a mutation's new subtree")
+
+    @model_validator(mode="after")
+    def _consistent(self):
+        if self.crossover + self.mutation > 1 + 1e-9:
+            raise ValueError("crossover + mutation must be at most 1 (the rest is copying)")
+        if not self.init_min_depth <= self.init_max_depth <= self.max_depth:
+            raise ValueError("need init_min_depth <= init_max_depth <= max_depth")
+        return self
+
+
+class Problem(Protocol):
+    name: str
+    direction: str
+    psets: list[TypedPrimitiveSet]
+
+    def make_tasks(self, population: list[Individual], generation: int,
+                   rng: np.random.Generator) -> list: ...
+
+    def assign(self, population: list[Individual], tasks: list, outcomes: list) -> dict: ...
+
+    evaluate: Callable
+
+
+@dataclass
+class RunState:
+    """Everything needed to continue a run: the next generation to evaluate, its
+    population, and the generator's state."""
+
+    generation: int
+    population: list[Individual]
+    rng: np.random.Generator
+    best_ever: dict = field(default_factory=dict)
+
+
+@dataclass
+class GenerationRecord:
+    generation: int
+    population: list[Individual]
+    tasks: list
+    outcomes: list
+    summary: dict
+    problem_records: dict
+    checkpoint: dict
+
+
+def sort_key(direction: str) -> Callable[[Individual], float]:
+    """Key that sorts the best first; individuals without a fitness sort last."""
+    sign = -1.0 if direction == "max" else 1.0
+
+    def key(ind: Individual) -> float:
+        f = ind.fitness
+        return math.inf if f is None or math.isnan(f) else sign * f
+
+    return key
+
+
+def initial_state(problem: Problem, params: GPParams, seed: int) -> RunState:
+    rng = run_generator(seed)
+    per_tree = [ramped_half_and_half(ps, rng, params.population, params.init_min_depth,
+                                     params.init_max_depth) for ps in problem.psets]
+    population = [Individual(trees=[trees[i] for trees in per_tree], index=i)
+                  for i in range(params.population)]
+    return RunState(0, population, rng)
+
+
+def tournament(population: list[Individual], rng: np.random.Generator, size: int,
+               key) -> Individual:
+    """The best of ``size`` drawn with replacement; ties go to the first drawn."""
+    picks = rng.integers(len(population), size=size)
+    return min((population[int(i)] for i in picks), key=key)
+
+
+def breed(population: list[Individual], problem: Problem, params: GPParams,
+          rng: np.random.Generator) -> list[Individual]:
+    """The next generation: the elite copied, the rest by crossover, mutation or copying."""
+    key = sort_key(problem.direction)
+    ranked = sorted(population, key=key)  # stable: ties keep population order
+    n_elite = int(round(params.elitism * len(population)))
+    children = [Individual(trees=list(ind.trees), origin="elite", parents=(ind.index,))
+                for ind in ranked[:n_elite]]
+    while len(children) < len(population):
+        roll = rng.random()
+        tree_index = int(rng.integers(len(problem.psets)))
+        pset = problem.psets[tree_index]
+        if roll < params.crossover:
+            a = tournament(population, rng, params.tournament_size, key)
+            b = tournament(population, rng, params.tournament_size, key)
+            ta, tb, _ = subtree_crossover(a.trees[tree_index], b.trees[tree_index], pset, rng,
+                                          params.max_depth)
+            for parent, other, tree in ((a, b, ta), (b, a, tb)):
+                trees = list(parent.trees)
+                trees[tree_index] = tree
+                children.append(Individual(trees=trees, origin="crossover",
+                                           parents=(parent.index, other.index)))
+        elif roll < params.crossover + params.mutation:
+            a = tournament(population, rng, params.tournament_size, key)
+            tree, _ = subtree_mutation(a.trees[tree_index], pset, rng, params.max_depth,
+                                       params.mutation_depth)
+            trees = list(a.trees)
+            trees[tree_index] = tree
+            children.append(Individual(trees=trees, origin="mutation", parents=(a.index,)))
+        else:
+            a = tournament(population, rng, params.tournament_size, key)
+            children.append(Individual(trees=list(a.trees), origin="copy", parents=(a.index,)))
+    children = children[:len(population)]
+    for i, child in enumerate(children):
+        child.index = i
+    return children
+
+
+def summarise(population: list[Individual], direction: str) -> dict:
+    fits = np.array([np.nan if i.fitness is None else i.fitness for i in population], dtype=float)
+    valid = fits[~np.isnan(fits)]
+    sizes = np.array([i.size for i in population])
+    best = (valid.max() if direction == "max" else valid.min()) if valid.size else math.nan
+    return {"best_fitness": float(best),
+            "mean_fitness": float(valid.mean()) if valid.size else math.nan,
+            "median_fitness": float(np.median(valid)) if valid.size else math.nan,
+            "unevaluated": int(np.isnan(fits).sum()),
+            "mean_size": float(sizes.mean()), "max_size": int(sizes.max()),
+            "mean_height": float(np.mean([i.height for i in population]))}
+
+
+def checkpoint_of(state: RunState) -> dict:
+    return {"generation": state.generation,
+            "population": [{"trees": ind.to_strings(), "fitness": ind.fitness,
+                            "origin": ind.origin, "parents": list(ind.parents)}
+                           for ind in state.population],
+            "rng": generator_state(state.rng), "best_ever": state.best_ever}
+
+
+def state_from_checkpoint(checkpoint: dict, problem: Problem) -> RunState:
+    """The state *after* the checkpointed generation: the next one is bred from it."""
+    population = []
+    for i, row in enumerate(checkpoint["population"]):
+        trees = [parse_tree(text, ps) for text, ps in zip(row["trees"], problem.psets)]
+        population.append(Individual(trees=trees, fitness=row["fitness"], origin=row["origin"],
+                                     parents=tuple(row["parents"]), index=i))
+    return RunState(checkpoint["generation"], population, restore_generator(checkpoint["rng"]),
+                    dict(checkpoint.get("best_ever", {})))
+
+
+def run_generations(problem: Problem, params: GPParams, state: RunState, executor,
+                    resumed: bool = False, on_evaluated: Callable[[int], Any] | None = None
+                    ) -> Iterator[GenerationRecord]:
+    """Run generations until ``params.generations`` are done, yielding each one's record.
+
+    With ``resumed``, ``state`` is a checkpoint of a finished generation and the loop breeds
+    from it first, so a resumed run continues exactly as the uninterrupted one would.
+    """
+    if resumed:
+        if state.generation + 1 >= params.generations:
+            return
+        state.population = breed(state.population, problem, params, state.rng)
+        state.generation += 1
+    while True:
+        tasks = problem.make_tasks(state.population, state.generation, state.rng)
+        outcomes = executor.map(problem.evaluate, tasks, on_evaluated)
+        records = problem.assign(state.population, tasks, outcomes)
+        summary = summarise(state.population, problem.direction)
+        key = sort_key(problem.direction)
+        best = min(state.population, key=key)
+        if best.fitness is not None and not math.isnan(best.fitness):
+            prev = state.best_ever.get("fitness")
+            better = prev is None or (best.fitness > prev if problem.direction == "max"
+                                      else best.fitness < prev)
+            if better:
+                state.best_ever = {"fitness": best.fitness, "generation": state.generation,
+                                   "index": best.index, "trees": best.to_strings()}
+        yield GenerationRecord(state.generation, state.population, tasks, outcomes, summary,
+                               records, checkpoint_of(state))
+        if state.generation + 1 >= params.generations:
+            return
+        state.population = breed(state.population, problem, params, state.rng)
+        state.generation += 1

@@ -1,0 +1,189 @@
+"""Executors that run evaluation tasks: ``serial``, ``process`` (default) and ``dask``.
+
+All three share one ``map(fn, tasks, on_done)`` that returns one :class:`Outcome` per task,
+in task order. ``fn`` must be a module-level function of one picklable task (plain data), so
+any executor can ship it. An evaluation that raises, or whose worker dies, is retried once;
+if it fails again its outcome carries the error text and the run goes on.
+
+Usage::
+
+    with make_executor("process", workers=2) as ex:
+        outcomes = ex.map(evaluate_task, tasks)
+"""
+
+from __future__ import annotations
+
+import multiprocessing as mp
+import os
+import traceback
+from concurrent.futures import ProcessPoolExecutor, as_completed
+from concurrent.futures.process import BrokenProcessPool
+from dataclasses import dataclass
+from typing import Any, Callable
+
+
+@dataclass
+class Outcome:
+    ok: bool
+    value: Any = None
+    error: str | None = None
+    attempts: int = 1
+
+
+def call_safely(fn: Callable, task) -> tuple[bool, Any]:
+    """Run ``fn(task)`` and turn an exception into ``(False, traceback text)``."""
+    try:
+        return True, fn(task)
+    except Exception:  # noqa: BLE001 - recorded, never swallowed silently
+        return False, traceback.format_exc(limit=8)
+
+
+class SerialExecutor:
+    name = "serial"
+    workers = 1
+
+    def map(self, fn, tasks, on_done=None) -> list[Outcome]:
+        outcomes = []
+        for task in tasks:
+            ok, value = call_safely(fn, task)
+            attempts = 1
+            if not ok:
+                ok, value = call_safely(fn, task)
+                attempts = 2
+            outcomes.append(Outcome(ok, value if ok else None, None if ok else value, attempts))
+            if on_done:
+                on_done(1)
+        return outcomes
+
+    def close(self):
+        pass
+
+    def __enter__(self):
+        return self
+
+    def __exit__(self, *exc):
+        self.close()
+
+
+class ProcessExecutor(SerialExecutor):
+    """A standard-library process pool; each worker keeps its own world cache."""
+
+    name = "process"
+
+    def __init__(self, workers: int | None = None):
+        self.workers = workers or os.cpu_count() or 1
+        methods = mp.get_all_start_methods()
+        self._context = mp.get_context("forkserver" if "forkserver" in methods else "spawn")
+        self._pool: ProcessPoolExecutor | None = None
+
+    def _ensure_pool(self) -> ProcessPoolExecutor:
+        if self._pool is None:
+            self._pool = ProcessPoolExecutor(self.workers, mp_context=self._context)
+        return self._pool
+
+    def map(self, fn, tasks, on_done=None) -> list[Outcome]:
+        outcomes: list[Outcome | None] = [None] * len(tasks)
+        attempts = [0] * len(tasks)
+        todo = list(range(len(tasks)))
+        while todo:
+            retry: list[int] = []
+            futures = {}
+            pool = self._ensure_pool()
+            for i in todo:
+                attempts[i] += 1
+                try:
+                    futures[pool.submit(call_safely, fn, tasks[i])] = i
+                except BrokenProcessPool:
+                    retry.append(i)
+            for fut in as_completed(futures):
+                i = futures[fut]
+                try:
+                    ok, value = fut.result()
+                except BrokenProcessPool as err:
+                    # every task in flight fails with the pool; each gets its second try
+                    ok, value = False, f"worker process died: {err}"
+                if not ok and attempts[i] < 2:
+                    retry.append(i)
+                    continue
+                outcomes[i] = Outcome(ok, value if ok else None, None if ok else value, attempts[i])
+                if on_done:
+                    on_done(1)
+            if getattr(pool, "_broken", False):
+                pool.shutdown(wait=False, cancel_futures=True)
+                self._pool = None
+            todo = []
+            for i in sorted(retry):
+                if attempts[i] < 2:
+                    todo.append(i)
+                    continue
+                outcomes[i] = Outcome(False, None, "could not submit: worker pool broken", attempts[i])
+                if on_done:
+                    on_done(1)
+        return outcomes  # type: ignore[return-value]
+
+    def close(self):
+        if self._pool is not None:
+            self._pool.shutdown(wait=True, cancel_futures=True)
+            self._pool = None
+
+
+class DaskExecutor(SerialExecutor):
+    """dask.distributed: a LocalCluster by default, or an existing scheduler address."""
+
+    name = "dask"
+
+    def __init__(self, workers: int | None = None, scheduler: str | None = None):
+        try:
+            from dask.distributed import Client, LocalCluster
+        except ImportError as err:  # pragma: no cover - depends on the install
+            raise RuntimeError("the dask executor needs `pip install evoforage[dask]`") from err
+        self.workers = workers or os.cpu_count() or 1
+        self._cluster = None
+        if scheduler:
+            self.client = Client(scheduler)
+        else:
+            self._cluster = LocalCluster(n_workers=self.workers, threads_per_worker=1,
+                                         processes=True, dashboard_address=None)
+            self.client = Client(self._cluster)
+
+    def map(self, fn, tasks, on_done=None) -> list[Outcome]:
+        from dask.distributed import as_completed
+
+        outcomes: list[Outcome | None] = [None] * len(tasks)
+        futures = self.client.map(call_safely, [fn] * len(tasks), tasks, pure=False, retries=1)
+        index = {f.key: i for i, f in enumerate(futures)}
+        for fut in as_completed(futures):
+            i = index[fut.key]
+            try:
+                ok, value = fut.result()
+            except Exception as err:  # noqa: BLE001 - a worker died twice
+                ok, value = False, f"dask worker failed: {err!r}"
+            if not ok:  # the evaluation itself raised (dask retries only dead workers)
+                ok, value = self._retry(fn, tasks[i])
+                outcomes[i] = Outcome(ok, value if ok else None, None if ok else value, 2)
+            else:
+                outcomes[i] = Outcome(True, value, None, 1)
+            if on_done:
+                on_done(1)
+        return outcomes  # type: ignore[return-value]
+
+    def _retry(self, fn, task):
+        try:
+            return self.client.submit(call_safely, fn, task, pure=False).result()
+        except Exception as err:  # noqa: BLE001
+            return False, f"dask worker failed: {err!r}"
+
+    def close(self):
+        self.client.close()
+        if self._cluster is not None:
+            self._cluster.close()
+
+
+def make_executor(kind: str, workers: int | None = None, scheduler: str | None = None):
+    if kind == "serial":
+        return SerialExecutor()
+    if kind == "process":
+        return ProcessExecutor(workers)
+    if kind == "dask":
+        return DaskExecutor(workers, scheduler)
+    raise ValueError(f"unknown executor {kind!r} (serial, process, dask)")

@@ -1,0 +1,217 @@
+"""Task-choice methods of the bounty-hunting world (SPEC section B).
+
+Every agent keeps, per task class i, a time estimate ``T_i`` and a success
+probability ``P_i`` (Complex: ``P_{i,a}`` per other agent a), all starting at
+1, and a bounty-rate estimate ``R_i`` (starting at 1).  Updates, with
+``t`` = steps from the decision to the arrival:
+
+* own completion: ``T_i <- 0.9 T_i + 0.1 t``;
+* Simple: win ``P_i <- 0.8 P_i + 0.2``; loss ``P_i <- 0.8 P_i``;
+* Complex: win: ``P_{i,a} <- 0.8 P_{i,a} + 0.2`` for every agent a that was
+  committed to the task when it was completed; loss:
+  ``P_{i,w} <- 0.8 P_{i,w}`` for the winner w;
+* ·P variants: after each of these updates every entry of the agent's P
+  table(s) ``<- (1 - γ) P + γ``, γ = 0.001;
+* ·R variants: with probability ε = 0.1 a decision picks a uniformly random
+  available task instead.
+
+Choice: ``argmax_i B_i P_i / T_i`` over the available tasks, where for
+Complex ``P_i`` is the product of ``P_{i,a}`` over the agents a (other than
+itself) that were committed to task class i at its last completion (1 if
+none).  Ties go to the lowest class index (the original's strict ``>``
+scan).  Every agent maintains all tables whatever its method (they cost
+nothing and feed the ``scored`` features).
+
+Where the document is ambiguous, the choices made here (the original MASON
+code was consulted where it helps):
+
+* "presently committed to i" (document) vs "committed at its last
+  completion" (SPEC, original ``getLastAgentsWorkingOnTask``): the latter.
+* Exclusive: Simple's rule restricted to tasks nobody has committed to (no
+  one can lose, so P stays 1 and the rule is B/T).
+* Greedy: ``B / max(1, |home - centre|_1)`` over uncommitted tasks (the
+  class centre, not the noisy actual position: "knows the true expected
+  time"); the original's tiny ``+0.0025`` tie-breaking term is omitted.
+* Auction: when an auction agent is idle, the idle auction agents and the
+  free tasks are greedily paired by the highest ``B P / T`` (each agent's
+  own tables); the agent takes the task it is paired with (or waits).
+* Random: a uniformly random available task (non-exclusive).
+* Abandonment (``simple-abandon``, ``complex-abandon``, or ``-abandon`` on
+  any non-exclusive learning method): on every turn a committed agent
+  re-evaluates ``argmax (B_i + R_i T_i) / T_i · P_i`` over the available
+  tasks (its own task included) and switches when another task is strictly
+  better.  Switching sends it home (the original's ``ResetJumpship``: "he
+  must start all over again"), it starts walking next step, its ``t``
+  restarts, no P update is made for the abandoned task.  It pays the bounty
+  at completion (not at commitment).  On the step it arrives it completes
+  rather than reconsiders.  ``R_i`` is learned as an exponential average
+  (rate 0.1) of the observed bounty increase per step of the same task
+  instance, observed whenever the agent decides; with the default constant
+  rate it stays 1.
+* The unreliable collaborators of experiment 4 do not run the method: they
+  pick a random task nobody has committed to (the original ``BadValuator``).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, replace
+from typing import Callable, Mapping
+
+import numpy as np
+
+from .simulator import (
+    FEATURES,
+    K_AUCTION,
+    K_GREEDY,
+    K_LEARN,
+    K_RANDOM,
+    K_SCORED,
+)
+
+#: ``score(features) -> scores``: ``features`` maps each name of
+#: :data:`FEATURES` to a float64 array with one entry per task available to
+#: the deciding agent; return an array of the same length (or a scalar).
+#: The agent commits to the argmax (first on ties; NaN never wins).
+ScoreFn = Callable[[Mapping[str, np.ndarray]], "np.ndarray | float"]
+
+_KINDS = {
+    "random": K_RANDOM,
+    "learn": K_LEARN,
+    "greedy": K_GREEDY,
+    "auction": K_AUCTION,
+    "scored": K_SCORED,
+}
+
+
+@dataclass(frozen=True)
+class MethodSpec:
+    """A task-choice method: the engine flags plus, for ``kind="scored"``, the
+    scoring function.  ``epsilon``/``gamma`` as in the document's table."""
+
+    name: str
+    kind: str  # random | learn | greedy | auction | scored
+    complex: bool = False
+    epsilon: float = 0.0
+    gamma: float = 0.0
+    exclusive: bool = False
+    abandon: bool = False
+    scorer: ScoreFn | None = None
+
+    def __post_init__(self) -> None:
+        if self.kind not in _KINDS:
+            raise ValueError(f"unknown method kind {self.kind!r}")
+        if self.kind == "scored" and self.scorer is None:
+            raise ValueError("a scored method needs a scorer")
+        if self.abandon and (self.exclusive or self.kind != "learn"):
+            raise ValueError("abandonment is defined for non-exclusive learning methods")
+        if not 0.0 <= self.epsilon <= 1.0 or not 0.0 <= self.gamma <= 1.0:
+            raise ValueError("epsilon and gamma must lie in [0, 1]")
+
+    def engine_flags(self) -> tuple[int, int, int, int, float, float]:
+        return (_KINDS[self.kind], int(self.complex), int(self.exclusive), int(self.abandon),
+                float(self.epsilon), float(self.gamma))
+
+    # convenient for JSON output
+    def describe(self) -> dict[str, object]:
+        return {"name": self.name, "kind": self.kind, "complex": self.complex,
+                "epsilon": self.epsilon, "gamma": self.gamma, "exclusive": self.exclusive,
+                "abandon": self.abandon}
+
+
+GAMMA_P = 0.001
+EPSILON_R = 0.1
+
+#: The document's methods (Table 1 order aside), by lower-case name.
+METHODS: dict[str, MethodSpec] = {
+    "random": MethodSpec("Random", "random"),
+    "simple": MethodSpec("Simple", "learn"),
+    "complex": MethodSpec("Complex", "learn", complex=True),
+    "simpler": MethodSpec("SimpleR", "learn", epsilon=EPSILON_R),
+    "complexr": MethodSpec("ComplexR", "learn", complex=True, epsilon=EPSILON_R),
+    "simplep": MethodSpec("SimpleP", "learn", gamma=GAMMA_P),
+    "complexp": MethodSpec("ComplexP", "learn", complex=True, gamma=GAMMA_P),
+    "exclusive": MethodSpec("Exclusive", "learn", exclusive=True),
+    "auction": MethodSpec("Auction", "auction", exclusive=True),
+    "greedy": MethodSpec("Greedy", "greedy", exclusive=True),
+}
+
+#: The methods of the document's tables (the default of ``bounty table``).
+TABLE_METHODS = ("random", "complexr", "simpler", "complexp", "simplep", "complex", "simple",
+                 "auction", "exclusive", "greedy")
+#: Plus the abandonment variants.
+ALL_METHODS = TABLE_METHODS + ("simple-abandon", "complex-abandon")
+
+#: Hook for methods named ``prefix:rest`` (e.g. ``run:RUN_ID`` for evolved
+#: policies, to be added later): ``METHOD_RESOLVERS["run"] = fn`` where
+#: ``fn("RUN_ID") -> MethodSpec`` (typically :func:`scored` around the run's
+#: best tree).  Nothing is registered yet.
+METHOD_RESOLVERS: dict[str, Callable[[str], MethodSpec]] = {}
+
+
+class UnknownMethod(ValueError):
+    pass
+
+
+def get_method(name: str) -> MethodSpec:
+    """Look a method up by name, case-insensitively (``ComplexP``,
+    ``complexp``, ``simple-abandon``, ``run:ID`` once a resolver exists)."""
+    if not isinstance(name, str) or not name.strip():
+        raise UnknownMethod("empty method name")
+    raw = name.strip()
+    if ":" in raw:
+        prefix, rest = raw.split(":", 1)
+        fn = METHOD_RESOLVERS.get(prefix.lower())
+        if fn is None:
+            raise UnknownMethod(f"unknown method {raw!r}: no resolver for '{prefix}:' methods")
+        return fn(rest)
+    key = raw.lower()
+    if key in METHODS:
+        return METHODS[key]
+    if key.endswith("-abandon"):
+        base = METHODS.get(key[: -len("-abandon")])
+        if base is not None and base.kind == "learn" and not base.exclusive:
+            return replace(base, name=base.name + "-Abandon", abandon=True)
+    known = ", ".join(ALL_METHODS)
+    raise UnknownMethod(f"unknown method {raw!r} (known: {known})")
+
+
+def scored(score: ScoreFn, *, name: str = "Scored", exclusive: bool = False,
+           gamma: float = 0.0, epsilon: float = 0.0, vectorised: bool = True) -> MethodSpec:
+    """A method whose idle agents commit to the argmax of ``score`` over the
+    tasks available to them.
+
+    ``score`` receives a mapping from the names in :data:`FEATURES` to
+    float64 arrays (one element per available task of the deciding agent;
+    the arrays are views into a buffer reused for the next decision — copy
+    them if you keep them) and returns an array of scores of that length.
+    ``vectorised=False`` wraps a scalar function ``score(**row) -> float``
+    called once per task (slower).  The agent's T, P, Pc and R tables are
+    learned exactly as for Simple/Complex (``gamma`` adds the ·P drift
+    towards 1, ``epsilon`` random decisions); ``exclusive`` restricts the
+    choice to tasks nobody has committed to.
+    """
+    fn = score
+    if not vectorised:
+        def fn(features: Mapping[str, np.ndarray], _f=score) -> np.ndarray:
+            n = len(features["bounty"])
+            keys = list(features)
+            return np.fromiter(
+                (_f(**{k: float(features[k][i]) for k in keys}) for i in range(n)),
+                dtype=np.float64, count=n)
+    return MethodSpec(name, "scored", exclusive=exclusive, gamma=gamma, epsilon=epsilon, scorer=fn)
+
+
+def simple_score(features: Mapping[str, np.ndarray]) -> np.ndarray:
+    """Simple's rule as a scorer (``B P / T``): a reference for the hook."""
+    return features["bounty"] * features["P"] / features["T"]
+
+
+def complex_score(features: Mapping[str, np.ndarray]) -> np.ndarray:
+    """Complex's rule as a scorer (``B Pc / T``)."""
+    return features["bounty"] * features["Pc"] / features["T"]
+
+
+__all__ = [
+    "ALL_METHODS", "FEATURES", "METHODS", "METHOD_RESOLVERS", "MethodSpec", "ScoreFn",
+    "TABLE_METHODS", "UnknownMethod", "complex_score", "get_method", "scored", "simple_score",
+]

@@ -1,0 +1,272 @@
+"""Evolving foraging controllers: experiment configuration, teams, evaluation and credit.
+
+Teams (SPEC §A, Waibel et al. 2009): *heterogeneous* teams are drawn by shuffling the
+population into teams of ``robots`` members, ``shuffles`` times per generation, and each team
+runs ``episodes`` episodes, so an individual's fitness is the mean of shuffles x episodes
+values (3 x 3 = 9, as the original). *Homogeneous* teams clone one genotype into every robot
+and run ``shuffles x episodes`` episodes per individual. With *individual* selection an
+individual is scored by its own robots' individual fitness; with *team* selection by the team
+fitness of the teams it was in.
+"""
+
+from __future__ import annotations
+
+import hashlib
+import json
+import math
+from pathlib import Path
+from typing import Literal
+
+import numpy as np
+from pydantic import BaseModel, ConfigDict, Field
+
+from evoforage.config import ConfigError, LoadedYaml, load_yaml, validate
+from evoforage.engine.algorithm import GPParams
+from evoforage.engine.rng import evaluation_seed
+from evoforage.problems.foraging.config import (
+    TaskConfig, load_morphology, load_task, morphology_from_text,
+)
+from primitives.foraging import build_pset
+
+
+class Strict(BaseModel):
+    model_config = ConfigDict(extra="forbid", frozen=True)
+
+
+class TeamsConfig(Strict):
+    composition: Literal["heterogeneous", "homogeneous"] = "heterogeneous"
+    selection: Literal["individual", "team"] = "individual"
+    shuffles: int = Field(3, ge=1)
+    episodes: int = Field(3, ge=1)
+
+
+class ExecutorConfig(Strict):
+    kind: Literal["serial", "process", "dask"] = "process"
+    workers: int | None = Field(None, ge=1)
+    scheduler: str | None = None
+
+
+class PrimitivesConfig(Strict):
+    original_bearing_literals: bool = False
+
+
+class ExperimentFile(Strict):
+    """An experiment YAML file: every field optional; command-line flags override it."""
+
+    morphology: str | None = None
+    task: str | dict | None = None
+    preset: Literal["smoke", "quick", "paper"] | None = None
+    seed: int | None = None
+    steps: int | None = Field(None, ge=1)
+    robots: int | None = Field(None, ge=1)
+    gp: dict = Field(default_factory=dict)
+    teams: dict = Field(default_factory=dict)
+    executor: dict = Field(default_factory=dict)
+    primitives: dict = Field(default_factory=dict)
+
+
+PRESETS: dict[str, dict] = {
+    # CI: well under a minute on 2 cores
+    "smoke": {"gp": {"population": 20, "generations": 3}, "teams": {"shuffles": 1, "episodes": 1},
+              "steps": 300, "robots": 10},
+    # the Quickstart: a few minutes, enough to see fitness rise
+    "quick": {"gp": {"population": 60, "generations": 12}, "teams": {"shuffles": 1, "episodes": 2},
+              "steps": 2000, "robots": 20},
+    # the document's parameters
+    "paper": {"gp": {}, "teams": {}, "steps": None, "robots": None},
+}
+
+
+class ForagingExperiment(Strict):
+    """A fully resolved foraging experiment: what a run is, as stored in the run database."""
+
+    morphology_name: str
+    morphology_yaml: str
+    task: TaskConfig
+    preset: str | None = None
+    seed: int = 1
+    gp: GPParams = Field(default_factory=GPParams)
+    teams: TeamsConfig = Field(default_factory=TeamsConfig)
+    executor: ExecutorConfig = Field(default_factory=ExecutorConfig)
+    primitives: PrimitivesConfig = Field(default_factory=PrimitivesConfig)
+
+    def stored_config(self) -> dict:
+        data = self.model_dump(mode="json")
+        data["direction"] = "max"
+        data["problem"] = "foraging"
+        return data
+
+    @classmethod
+    def from_stored(cls, config: dict) -> "ForagingExperiment":
+        data = {k: v for k, v in config.items() if k not in ("direction", "problem")}
+        return cls.model_validate(data)
+
+
+def _merge(base: dict, over: dict) -> dict:
+    out = dict(base)
+    for k, v in over.items():
+        out[k] = _merge(out[k], v) if isinstance(v, dict) and isinstance(out.get(k), dict) else v
+    return out
+
+
+def resolve_experiment(experiment_file: str | None = None, *, morphology: str | None = None,
+                       task: str | None = None, preset: str | None = None,
+                       seed: int | None = None, population: int | None = None,
+                       generations: int | None = None, steps: int | None = None,
+                       robots: int | None = None, executor: str | None = None,
+                       workers: int | None = None, scheduler: str | None = None,
+                       composition: str | None = None, selection: str | None = None
+                       ) -> ForagingExperiment:
+    """Preset, then the experiment file, then command-line flags; validated with file:line."""
+    loaded: LoadedYaml | None = None
+    file_data = ExperimentFile()
+    if experiment_file:
+        loaded = load_yaml(experiment_file)
+        if not isinstance(loaded.data, dict):
+            raise ConfigError(loaded.source, 1, "", "an experiment file must be a mapping")
+        file_data = validate(ExperimentFile, loaded.data, loaded)
+    source = loaded.source if loaded else "<command line>"
+    preset_name = preset or file_data.preset or "paper"
+    base = PRESETS[preset_name]
+    morph_spec = morphology or file_data.morphology
+    if not morph_spec:
+        raise ConfigError(source, None, "morphology", "a morphology is required")
+    if experiment_file and not morphology and file_data.morphology:
+        rel = Path(experiment_file).parent / file_data.morphology
+        morph_spec = str(rel) if rel.exists() else file_data.morphology
+    morph = load_morphology(morph_spec)
+    task_spec = task or file_data.task or "small"
+    if isinstance(task_spec, dict):
+        task_cfg = validate(TaskConfig, task_spec, loaded, prefix=("task",))
+    else:
+        if experiment_file and not task and (Path(experiment_file).parent / task_spec).exists():
+            task_spec = str(Path(experiment_file).parent / task_spec)
+        task_cfg = load_task(task_spec)
+    step_override = steps or file_data.steps or base["steps"]
+    robot_override = robots or file_data.robots or base["robots"]
+    task_cfg = task_cfg.model_copy(update={k: v for k, v in
+                                           (("steps", step_override), ("robots", robot_override))
+                                           if v is not None})
+    gp = _merge(base["gp"], file_data.gp)
+    gp = _merge(gp, {k: v for k, v in (("population", population), ("generations", generations))
+                     if v is not None})
+    teams = _merge(_merge(base["teams"], file_data.teams),
+                   {k: v for k, v in (("composition", composition), ("selection", selection))
+                    if v is not None})
+    execd = _merge(file_data.executor, {k: v for k, v in (("kind", executor), ("workers", workers),
+                                                          ("scheduler", scheduler)) if v is not None})
+    parts = {"gp": (GPParams, gp), "teams": (TeamsConfig, teams),
+             "executor": (ExecutorConfig, execd), "primitives": (PrimitivesConfig, file_data.primitives)}
+    built = {name: validate(model, data, loaded, prefix=(name,)) for name, (model, data) in parts.items()}
+    return ForagingExperiment(morphology_name=morph.name, morphology_yaml=morph.source_text,
+                              task=task_cfg, preset=preset_name,
+                              seed=seed if seed is not None else (file_data.seed or 1), **built)
+
+
+# ------------------------------------------------------------------ the problem
+class ForagingProblem:
+    """The foraging problem for the engine (see :mod:`evoforage.engine.algorithm`)."""
+
+    name = "foraging"
+    direction = "max"
+
+    def __init__(self, experiment: ForagingExperiment):
+        self.experiment = experiment
+        self.morphology = morphology_from_text(experiment.morphology_yaml, experiment.morphology_name)
+        self.psets = [build_pset(self.morphology.gp_inputs, max_depth=experiment.gp.max_depth,
+                                 **experiment.primitives.model_dump())]
+        self.world_spec = {"task": experiment.task.model_dump(mode="json"),
+                           "morphology_yaml": experiment.morphology_yaml,
+                           "morphology_name": experiment.morphology_name,
+                           "max_depth": experiment.gp.max_depth,
+                           "primitives": experiment.primitives.model_dump()}
+        self.evaluate = evaluate_team
+
+    def tasks_per_generation(self, population_size: int) -> int:
+        teams = self.experiment.teams
+        if teams.composition == "homogeneous":
+            return population_size * teams.shuffles * teams.episodes
+        return teams.shuffles * math.ceil(population_size / self.experiment.task.robots) * teams.episodes
+
+    def make_tasks(self, population, generation, rng) -> list[dict]:
+        teams = self.experiment.teams
+        size = self.experiment.task.robots
+        groups: list[list[int]] = []
+        if teams.composition == "heterogeneous":
+            n = len(population)
+            for _ in range(teams.shuffles):
+                order = [int(i) for i in rng.permutation(n)]
+                n_teams = math.ceil(n / size)
+                # a short last team is filled from the start of the same shuffle
+                padded = order + order[: n_teams * size - n]
+                groups += [padded[t * size:(t + 1) * size] for t in range(n_teams)]
+            groups = [g for g in groups for _ in range(teams.episodes)]
+        else:
+            groups = [[i] for i in range(len(population)) for _ in range(teams.shuffles * teams.episodes)]
+        tasks = []
+        for k, members in enumerate(groups):
+            trees = [population[i].to_strings()[0] for i in members]
+            tasks.append({"world": self.world_spec, "members": members, "trees": trees,
+                          "seed": evaluation_seed(self.experiment.seed, generation, k)})
+        return tasks
+
+    def assign(self, population, tasks, outcomes) -> dict:
+        teams = self.experiment.teams
+        scores: list[list[float]] = [[] for _ in population]
+        rows = []
+        team_values = []
+        for k, (task, out) in enumerate(zip(tasks, outcomes)):
+            members = task["members"]
+            if not out.ok:
+                rows.append((k, task["seed"], members, None, None, None, None, None, True, out.error))
+                continue
+            res = out.value
+            team_values.append(res["team_fitness"])
+            indiv = res["individual_fitness"]
+            if teams.composition == "homogeneous":
+                per_member = {members[0]: (res["team_fitness"] if teams.selection == "team"
+                                           else float(np.mean(indiv)))}
+                scores[members[0]].append(per_member[members[0]])
+            else:
+                for robot, member in enumerate(members):
+                    scores[member].append(res["team_fitness"] if teams.selection == "team"
+                                          else indiv[robot])
+            rows.append((k, task["seed"], members, res["team_fitness"], indiv, res["collected"],
+                         res["knocked_out"], res["steps"], False, None))
+        for ind, values in zip(population, scores):
+            ind.fitness = float(np.mean(values)) if values else math.nan
+        failed = sum(1 for o in outcomes if not o.ok)
+        return {"evaluations": rows,
+                "best_team_fitness": max(team_values) if team_values else math.nan,
+                "mean_team_fitness": float(np.mean(team_values)) if team_values else math.nan,
+                "failed_evaluations": failed, "evaluations_count": len(tasks)}
+
+
+# ------------------------------------------------------------------ worker side
+_WORLDS: dict[str, tuple] = {}
+
+
+def _world_for(spec: dict):
+    """One world and controller per distinct spec per worker process, built once."""
+    from evoforage.problems.foraging.controllers import TreeTeamController
+    from evoforage.problems.foraging.world import ForagingWorld
+
+    key = hashlib.sha1(json.dumps(spec, sort_keys=True).encode()).hexdigest()
+    cached = _WORLDS.get(key)
+    if cached is None:
+        morph = morphology_from_text(spec["morphology_yaml"], spec["morphology_name"])
+        world = ForagingWorld(TaskConfig.model_validate(spec["task"]), morph)
+        controller = TreeTeamController(morph, [], max_depth=spec["max_depth"],
+                                        pset_options=spec["primitives"])
+        cached = _WORLDS[key] = (world, controller)
+    return cached
+
+
+def evaluate_team(task: dict) -> dict:
+    """Run one episode of one team; plain data in, plain data out (any executor can ship it)."""
+    world, controller = _world_for(task["world"])
+    controller.set_trees(task["trees"])
+    result = world.run_episode(controller, seed=task["seed"])
+    return {"team_fitness": result.team_fitness, "individual_fitness": result.individual_fitness,
+            "collected": result.collected, "knocked_out": result.knocked_out,
+            "steps": result.steps, "finished": result.finished}

@@ -1,0 +1,114 @@
+import math
+
+import numpy as np
+import pytest
+
+from evoforage.engine.algorithm import (
+    GPParams, breed, initial_state, run_generations, state_from_checkpoint, tournament,
+    sort_key,
+)
+from evoforage.engine.evaluators import ProcessExecutor, SerialExecutor
+from evoforage.engine.rng import evaluation_seed, run_generator
+from evoforage.engine.trees import Individual, height
+from tests.engine.toy import ToyProblem
+
+PARAMS = GPParams(population=40, generations=6, tournament_size=4, elitism=0.25, max_depth=6,
+                  init_max_depth=4)
+
+
+def run_all(problem, params, seed, executor):
+    state = initial_state(problem, params, seed)
+    return [(r.generation, [ind.to_strings() for ind in r.population],
+             [ind.fitness for ind in r.population])
+            for r in run_generations(problem, params, state, executor)]
+
+
+def test_minimisation_improves_the_toy_problem():
+    records = run_all(ToyProblem(), GPParams(population=60, generations=8, tournament_size=4,
+                                             max_depth=6, init_max_depth=4), 3, SerialExecutor())
+    best = [min(f for f in fits) for _, _, fits in records]
+    assert best[-1] <= best[0]
+    assert all(b2 <= b1 + 1e-12 for b1, b2 in zip(best, best[1:]))  # elitism keeps the best
+
+
+def test_same_seed_same_run_serial_and_process():
+    serial = run_all(ToyProblem(), PARAMS, 11, SerialExecutor())
+    with ProcessExecutor(2) as ex:
+        parallel = run_all(ToyProblem(), PARAMS, 11, ex)
+    assert serial == parallel
+    assert run_all(ToyProblem(), PARAMS, 12, SerialExecutor()) != serial
+
+
+def test_resume_from_checkpoint_matches_uninterrupted_run():
+    problem = ToyProblem()
+    full = run_all(problem, PARAMS, 5, SerialExecutor())
+    state = initial_state(problem, PARAMS, 5)
+    records = run_generations(problem, PARAMS, state, SerialExecutor())
+    checkpoint = None
+    for rec in records:
+        if rec.generation == 2:
+            checkpoint = rec.checkpoint
+            break
+    resumed_state = state_from_checkpoint(checkpoint, ToyProblem())
+    rest = [(r.generation, [i.to_strings() for i in r.population], [i.fitness for i in r.population])
+            for r in run_generations(ToyProblem(), PARAMS, resumed_state, SerialExecutor(), resumed=True)]
+    assert full[3:] == rest
+
+
+def test_elitism_copies_the_best_unchanged():
+    problem = ToyProblem()
+    state = initial_state(problem, PARAMS, 2)
+    for i, ind in enumerate(state.population):
+        ind.fitness = float(i)  # minimisation: index 0 is best
+    children = breed(state.population, problem, PARAMS, run_generator(0))
+    n_elite = round(PARAMS.elitism * PARAMS.population)
+    assert [c.to_strings() for c in children[:n_elite]] == \
+        [state.population[i].to_strings() for i in range(n_elite)]
+    assert all(c.origin == "elite" for c in children[:n_elite])
+    assert len(children) == PARAMS.population
+    assert all(height(t) <= PARAMS.max_depth for c in children for t in c.trees)
+
+
+def test_tournament_prefers_better_and_ignores_unevaluated():
+    pop = [Individual(trees=[], fitness=f, index=i) for i, f in enumerate([5.0, math.nan, 1.0, 3.0])]
+    key = sort_key("max")
+    rng = np.random.default_rng(0)
+    wins = [tournament(pop, rng, 4, key).index for _ in range(200)]
+    assert wins.count(1) < 5  # unevaluated wins only a tournament of nothing else
+    assert wins.count(0) > wins.count(3) > 0
+    key_min = sort_key("min")
+    assert min(pop, key=key_min).index == 2
+
+
+def test_failed_evaluations_are_recorded_not_scored():
+    problem = ToyProblem(fail_every=5)
+    state = initial_state(problem, PARAMS, 1)
+    record = next(run_generations(problem, PARAMS, state, SerialExecutor()))
+    failed = [o for o in record.outcomes if not o.ok]
+    assert len(failed) == PARAMS.population // 5
+    assert all("deliberate failure" in o.error and o.attempts == 2 for o in failed)
+    assert all(math.isnan(record.population[i].fitness) for i in range(0, PARAMS.population, 5))
+    assert record.problem_records["failed_evaluations"] == len(failed)
+
+
+def test_multi_tree_individuals_breed_tree_by_tree():
+    problem = ToyProblem(n_trees=3)
+    records = run_all(problem, PARAMS, 4, SerialExecutor())
+    for _, pop, _ in records:
+        assert all(len(trees) == 3 for trees in pop)
+    first, last = records[0][1], records[-1][1]
+    changed = {k for k in range(3) if {t[k] for t in first} != {t[k] for t in last}}
+    assert len(changed) >= 2
+
+
+def test_evaluation_seeds_are_independent_and_stable():
+    seeds = {evaluation_seed(1, g, i) for g in range(5) for i in range(50)}
+    assert len(seeds) == 250
+    assert evaluation_seed(1, 2, 3) == evaluation_seed(1, 2, 3) != evaluation_seed(2, 2, 3)
+
+
+def test_gp_params_validation():
+    with pytest.raises(ValueError):
+        GPParams(crossover=0.95, mutation=0.1)
+    with pytest.raises(ValueError):
+        GPParams(init_max_depth=9, max_depth=7)

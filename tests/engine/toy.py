@@ -1,0 +1,61 @@
+"""A tiny symbolic-regression problem for engine tests: no robots, no pymunk."""
+
+from __future__ import annotations
+
+import math
+import operator
+
+import numpy as np
+
+from evoforage.engine.psets import TypedPrimitiveSet
+from evoforage.engine.rng import evaluation_seed
+from evoforage.engine.trees import compile_tree, parse_tree
+
+
+class Num: ...
+class Lit(Num): ...
+
+
+def make_pset(max_depth=7, name="toy"):
+    pset = TypedPrimitiveSet(name, [("x", Num)], Num)
+    pset.add_primitive(operator.add, [Num, Num], Num, "add")
+    pset.add_primitive(operator.sub, [Num, Num], Num, "sub")
+    pset.add_primitive(operator.mul, [Num, Num], Num, "mul")
+    pset.add_terminal(1.0, Lit, "1.0")
+    pset.add_terminal(2.0, Lit, "2.0")
+    return pset.finalize(max_depth)
+
+
+def evaluate(task):
+    """Squared error of every tree against x^2 + x on a few noisy points."""
+    psets = [make_pset(name=f"toy{i}") for i in range(len(task["trees"]))]
+    rng = np.random.default_rng(task["seed"])
+    xs = rng.uniform(-1, 1, 8)
+    if task.get("fail"):
+        raise RuntimeError("deliberate failure")
+    err = 0.0
+    for text, pset in zip(task["trees"], psets):
+        fn = compile_tree(parse_tree(text, pset), pset)
+        err += float(sum((fn(x) - (x * x + x)) ** 2 for x in xs))
+    return {"error": err}
+
+
+class ToyProblem:
+    name = "toy"
+    direction = "min"
+
+    def __init__(self, n_trees=1, seed=1, fail_every=0):
+        self.psets = [make_pset(name=f"toy{i}") for i in range(n_trees)]
+        self.seed = seed
+        self.fail_every = fail_every
+        self.evaluate = evaluate
+
+    def make_tasks(self, population, generation, rng):
+        return [{"trees": ind.to_strings(), "seed": evaluation_seed(self.seed, generation, i),
+                 "fail": bool(self.fail_every and i % self.fail_every == 0)}
+                for i, ind in enumerate(population)]
+
+    def assign(self, population, tasks, outcomes):
+        for ind, out in zip(population, outcomes):
+            ind.fitness = out.value["error"] if out.ok else math.nan
+        return {"evaluations": [], "failed_evaluations": sum(not o.ok for o in outcomes)}
