@@ -131,8 +131,8 @@ def cmd_evolve(args) -> int:
                                                      resolve_experiment)
     from evoforage.store.db import RunStore
 
-    store = RunStore(args.db)
     if args.resume is not None:
+        store = RunStore(args.db)
         run = check_resumable(store, args.resume)
         exp = ForagingExperiment.from_stored(run["config"])
         run_id = args.resume
@@ -147,6 +147,7 @@ def cmd_evolve(args) -> int:
                                  scheduler=args.scheduler, composition=args.teams,
                                  selection=args.selection)
         run_id = None
+        store = RunStore(args.db)  # opened only once the configuration is known to be good
     problem = ForagingProblem(exp)
     if run_id is None:
         run_id = store.create_run(

@@ -334,12 +334,15 @@ BIG = np.int64(1) << np.int64(62)
 # ---------------------------------------------------------------------------
 
 _jit = nb.njit(cache=True, nogil=True)
-# helpers are inlined into the loop at the numba-IR level: calling them would
-# pass a dozen arrays each time (with reference-count traffic per array)
-_inl = nb.njit(cache=True, nogil=True, inline="always")
+# Helpers are compiled without NRT reference counting: they never allocate,
+# and with it every call would incref/decref each array argument (atomic
+# operations, ~100 ns per call for a dozen arrays).
+_inl = nb.njit(cache=True, nogil=True, _nrt=False)
+# the tiniest ones are also inlined (numba IR level) into their callers
+_tiny = nb.njit(cache=True, nogil=True, _nrt=False, inline="always")
 
 
-@_inl
+@_tiny
 def _bounty(ti, fp, c, s):
     if ti[c, T_PRESENT] == 1:
         return fp[Q_B0] + fp[Q_RATE] * (s - ti[c, T_APPEAR])
@@ -370,7 +373,7 @@ def _acc(ist, fst, ip, fp, bins, n_classes, lo, hi):
         a = b + 1
 
 
-@_inl
+@_tiny
 def _available(ai, ti, a, c):
     if ti[c, T_PRESENT] == 0:
         return False
@@ -379,7 +382,7 @@ def _available(ai, ti, a, c):
     return True
 
 
-@_inl
+@_tiny
 def _complex_p(ti, Pc, a, c):
     mask = ti[c, T_LASTMASK]
     p = 1.0
@@ -392,7 +395,7 @@ def _complex_p(ti, Pc, a, c):
     return p
 
 
-@_inl
+@_tiny
 def _learn_value(ai, ti, ip, fp, Tt, Ps, Pc, Rr, a, c, s):
     B = _bounty(ti, fp, c, s)
     if ai[a, A_COMPLEX] == 1:
@@ -591,25 +594,26 @@ def _pick_random(ai, ti, a, free_only, rng):
 
 
 @_inl
-def _pick_auction(ai, ti, fp, Tt, Ps, a, s):
+def _pick_auction(ai, ti, fp, Tt, Ps, work, a, s):
     """Greedy pairing of the idle auction agents with the free tasks: the
     (agent, task) pair of highest B*P/T is matched first, both are removed,
     and so on; returns agent a's task (-1 if it gets none)."""
     N = ai.shape[0]
     C = ti.shape[0]
-    used_a = np.zeros(N, np.bool_)
-    used_c = np.zeros(C, np.bool_)
+    # work[:N] marks matched agents, work[N:N+C] matched tasks
+    for k in range(N + C):
+        work[k] = 0
     while True:
         best = -np.inf
         bi = -1
         bc = -1
         for i in range(N):
-            if used_a[i] or ai[i, A_PRESENT] == 0 or ai[i, A_TASK] >= 0:
+            if work[i] == 1 or ai[i, A_PRESENT] == 0 or ai[i, A_TASK] >= 0:
                 continue
             if ai[i, A_KIND] != K_AUCTION:
                 continue
             for c in range(C):
-                if used_c[c] or ti[c, T_PRESENT] == 0 or ti[c, T_NCOMMIT] > 0:
+                if work[N + c] == 1 or ti[c, T_PRESENT] == 0 or ti[c, T_NCOMMIT] > 0:
                     continue
                 v = _bounty(ti, fp, c, s) * Ps[i, c] / Tt[i, c]
                 if v > best:
@@ -620,12 +624,12 @@ def _pick_auction(ai, ti, fp, Tt, Ps, a, s):
             return -1
         if bi == a:
             return bc
-        used_a[bi] = True
-        used_c[bc] = True
+        work[bi] = 1
+        work[N + bc] = 1
 
 
 @_inl
-def _choose(ai, af, ti, ip, fp, Tt, Ps, Pc, Rr, a, s, rng, ist):
+def _choose(ai, af, ti, ip, fp, Tt, Ps, Pc, Rr, work, a, s, rng, ist):
     kind = ai[a, A_KIND]
     if kind == K_RANDOM:
         return _pick_random(ai, ti, a, False, rng)
@@ -636,7 +640,7 @@ def _choose(ai, af, ti, ip, fp, Tt, Ps, Pc, Rr, a, s, rng, ist):
         ist[I_RANDOM_DECISIONS] += 1
         return _pick_random(ai, ti, a, False, rng)
     if kind == K_AUCTION:
-        return _pick_auction(ai, ti, fp, Tt, Ps, a, s)
+        return _pick_auction(ai, ti, fp, Tt, Ps, work, a, s)
     C = ti.shape[0]
     best = -np.inf
     bc = -1
@@ -717,7 +721,7 @@ def _agent_pos(ai, ti, ip, a, s):
 
 
 @_inl
-def _turn(ist, fst, ip, fp, ai, af, ti, Tt, Ps, Pc, Rr, Rb, Rs, Ri, feat, cand, a, s, pos, rng):
+def _turn(ist, fst, ip, fp, ai, af, ti, Tt, Ps, Pc, Rr, Rb, Rs, Ri, feat, cand, work, a, s, pos, rng):
     """One agent's turn.  Returns 1 when a scored decision is needed."""
     c = ai[a, A_TASK]
     if c < 0:
@@ -742,7 +746,7 @@ def _turn(ist, fst, ip, fp, ai, af, ti, Tt, Ps, Pc, Rr, Rb, Rs, Ri, feat, cand, 
                 return 0
             ist[I_NCAND] = n
             return 1
-        ch = _choose(ai, af, ti, ip, fp, Tt, Ps, Pc, Rr, a, s, rng, ist)
+        ch = _choose(ai, af, ti, ip, fp, Tt, Ps, Pc, Rr, work, a, s, rng, ist)
         if ch < 0:
             ai[a, A_NOOPT] = 1
         else:
@@ -827,7 +831,7 @@ def _apply_event(ist, ai, ti, sched, probe_a, probe_t, ip, fp, k, s):
 
 @_jit
 def _run(ist, fst, ip, fp, ai, af, ti, Tt, Ps, Pc, Rr, Rb, Rs, Ri, sched, bins, feat, cand, perm,
-         probe_a, probe_t, rng):
+         work, probe_a, probe_t, rng):
     """Advance the world until the horizon (returns 0) or until a scored agent
     must decide (returns 1; features are in feat[:, :ist[I_NCAND]], classes in
     cand).  Call again with ist[I_CHOICE] set to resume."""
@@ -905,7 +909,7 @@ def _run(ist, fst, ip, fp, ai, af, ti, Tt, Ps, Pc, Rr, Rb, Rs, Ri, sched, bins, 
         while ist[I_POS] < n:
             pos = ist[I_POS]
             a = perm[pos]
-            if _turn(ist, fst, ip, fp, ai, af, ti, Tt, Ps, Pc, Rr, Rb, Rs, Ri, feat, cand, a, s, pos, rng) == 1:
+            if _turn(ist, fst, ip, fp, ai, af, ti, Tt, Ps, Pc, Rr, Rb, Rs, Ri, feat, cand, work, a, s, pos, rng) == 1:
                 ist[I_PENDING] = a
                 return 1
             ist[I_POS] += 1
@@ -1090,6 +1094,7 @@ class _Engine:
         self.feat = np.zeros((N_FEAT, C), np.float64)
         self.cand = np.zeros(C, np.int64)
         self.perm = np.zeros(N, np.int64)
+        self.work = np.zeros(N + C, np.int64)
         n_probe = max(1, len(cfg.probe_steps))
         self.probe_a = np.zeros((n_probe, N, 8), np.int64)
         self.probe_t = np.zeros((n_probe, C, 4), np.float64)
@@ -1101,7 +1106,7 @@ class _Engine:
     def _call(self) -> int:
         return _run(self.ist, self.fst, self.ip, self.fp, self.ai, self.af, self.ti, self.Tt, self.Ps,
                     self.Pc, self.Rr, self.Rb, self.Rs, self.Ri, self.sched, self.bins, self.feat,
-                    self.cand, self.perm, self.probe_a, self.probe_t, self.rng)
+                    self.cand, self.perm, self.work, self.probe_a, self.probe_t, self.rng)
 
     def run(self) -> None:
         status = self._call()

@@ -81,6 +81,19 @@ def _closest_on_segment(px, py, ax, ay, bx, by):
     return ax + t * ex, ay + t * ey
 
 
+@njit(cache=True, inline="always")
+def _circle_misses_cone(ox, oy, dir_x, dir_y, cos_half, lx, ly, rx_, ry_, cx, cy, radius):
+    """Cheap and conservative: True only when the circle cannot touch the infinite cone."""
+    dx, dy = cx - ox, cy - oy
+    if dx * dx + dy * dy <= radius * radius or _angle_in_cone(dx, dy, dir_x, dir_y, cos_half):
+        return False
+    for ux, uy in ((lx, ly), (rx_, ry_)):
+        t = dx * ux + dy * uy
+        if t >= 0.0 and abs(ux * dy - uy * dx) <= radius:
+            return False
+    return True
+
+
 @njit(cache=True)
 def _cone_circle(ox, oy, dir_x, dir_y, cos_half, lx, ly, rx_, ry_, cx, cy, radius):
     """Nearest distance from the sensor to the circle's part inside the (infinite) cone."""
@@ -124,13 +137,11 @@ def _cone_polygon(ox, oy, dir_x, dir_y, cos_half, lx, ly, rx_, ry_, xs, ys, n, c
 
 
 @njit(cache=True)
-def box_corners(box_pos, box_angle, box_half):
-    """Corners (M, 4, 2) of square resources, counter-clockwise."""
-    m = box_pos.shape[0]
-    out = np.empty((m, 4, 2))
+def box_corners_into(box_pos, box_angle, box_half, out):
+    """Write the corners (M, 4, 2) of square resources, counter-clockwise, into ``out``."""
     sx = (-1.0, 1.0, 1.0, -1.0)
     sy = (-1.0, -1.0, 1.0, 1.0)
-    for b in range(m):
+    for b in range(box_pos.shape[0]):
         c, s = math.cos(box_angle[b]), math.sin(box_angle[b])
         h = box_half[b]
         for k in range(4):
@@ -138,6 +149,11 @@ def box_corners(box_pos, box_angle, box_half):
             out[b, k, 0] = box_pos[b, 0] + c * lx - s * ly
             out[b, k, 1] = box_pos[b, 1] + s * lx + c * ly
     return out
+
+
+def box_corners(box_pos, box_angle, box_half):
+    """Corners (M, 4, 2) of square resources, counter-clockwise."""
+    return box_corners_into(box_pos, box_angle, box_half, np.empty((box_pos.shape[0], 4, 2)))
 
 
 @njit(cache=True)
@@ -163,15 +179,23 @@ def sense_cones(robot_pos, robot_angle, robot_radius, mount_bearing, mount_half_
         box_cx[b] = 0.25 * (corners[b, 0, 0] + corners[b, 1, 0] + corners[b, 2, 0] + corners[b, 3, 0])
         box_cy[b] = 0.25 * (corners[b, 0, 1] + corners[b, 1, 1] + corners[b, 2, 1] + corners[b, 3, 1])
         box_rad[b] = box_half[b] * 1.4142135623730951
+    # mount directions in the robot's frame: centre, left and right edge (cos, sin)
+    local = np.empty((k_mounts, 6))
+    for k in range(k_mounts):
+        b, half = mount_bearing[k], mount_half_fov[k]
+        local[k, 0], local[k, 1] = math.cos(b), math.sin(b)
+        local[k, 2], local[k, 3] = math.cos(b + half), math.sin(b + half)
+        local[k, 4], local[k, 5] = math.cos(b - half), math.sin(b - half)
     for i in range(n):
-        heading = robot_angle[i]
+        ch, sh = math.cos(robot_angle[i]), math.sin(robot_angle[i])
         for k in range(k_mounts):
-            direction = heading + mount_bearing[k]
-            dir_x, dir_y = math.cos(direction), math.sin(direction)
-            half = mount_half_fov[k]
-            cos_half = math.cos(half)
-            lx, ly = math.cos(direction + half), math.sin(direction + half)
-            rx_, ry_ = math.cos(direction - half), math.sin(direction - half)
+            dir_x = ch * local[k, 0] - sh * local[k, 1]
+            dir_y = sh * local[k, 0] + ch * local[k, 1]
+            lx = ch * local[k, 2] - sh * local[k, 3]
+            ly = sh * local[k, 2] + ch * local[k, 3]
+            rx_ = ch * local[k, 4] - sh * local[k, 5]
+            ry_ = sh * local[k, 4] + ch * local[k, 5]
+            cos_half = math.cos(mount_half_fov[k])
             ox = robot_pos[i, 0] + robot_radius * dir_x
             oy = robot_pos[i, 1] + robot_radius * dir_y
             best = mount_range[k]
@@ -189,6 +213,9 @@ def sense_cones(robot_pos, robot_angle, robot_radius, mount_bearing, mount_half_
             for b in range(m):
                 if math.sqrt((box_cx[b] - ox) ** 2 + (box_cy[b] - oy) ** 2) - box_rad[b] > best:
                     continue
+                if _circle_misses_cone(ox, oy, dir_x, dir_y, cos_half, lx, ly, rx_, ry_,
+                                       box_cx[b], box_cy[b], box_rad[b]):
+                    continue
                 for c in range(4):
                     poly_x[c] = corners[b, c, 0]
                     poly_y[c] = corners[b, c, 1]
@@ -196,7 +223,10 @@ def sense_cones(robot_pos, robot_angle, robot_radius, mount_bearing, mount_half_
                                   poly_x, poly_y, 4, True)
                 if d <= best:
                     best, kind = d, KIND_RESOURCE
+            wall_gap = (oy, arena_w - ox, arena_h - oy, ox)  # to each wall's line
             for w in range(4):
+                if wall_gap[w] > best:
+                    continue
                 seg_x[0], seg_y[0] = wall_x[w], wall_y[w]
                 seg_x[1], seg_y[1] = wall_x[(w + 1) % 4], wall_y[(w + 1) % 4]
                 d = _cone_polygon(ox, oy, dir_x, dir_y, cos_half, lx, ly, rx_, ry_,
@@ -210,12 +240,67 @@ def sense_cones(robot_pos, robot_angle, robot_radius, mount_bearing, mount_half_
             out_kind[i, k] = kind
 
 
-def footprint_fraction(signed_depth: np.ndarray, radius: float) -> np.ndarray:
-    """Fraction of a disc of ``radius`` lying inside a half-plane.
+@njit(cache=True)
+def cone_readings(robot_pos, robot_angle, robot_radius, mount_bearing, mount_half_fov,
+                  mount_range, dead_zone, report_kind, corners, box_half, arena_w, arena_h,
+                  dist, kind, out):
+    """Cone sensor records (N, K, 4) in one pass: value, distance, bearing, kind.
 
-    ``signed_depth`` is the distance of the disc's centre from the boundary line, positive
-    when the centre is inside. Exact circular-segment area, vectorised over robots.
+    value = 1 - (d - dead_zone) / (range - dead_zone), clipped to [0, 1]; 0 with nothing in
+    view, when the distance column holds the range. ``report_kind`` False reports kind 0.
     """
-    a = np.clip(np.abs(signed_depth) / radius, 0.0, 1.0)
-    segment = (np.arccos(a) - a * np.sqrt(1.0 - a * a)) / np.pi  # the smaller cap / disc area
-    return np.where(signed_depth >= 0.0, 1.0 - segment, segment)
+    sense_cones(robot_pos, robot_angle, robot_radius, mount_bearing, mount_half_fov,
+                mount_range, corners, box_half, arena_w, arena_h, dist, kind)
+    for i in range(dist.shape[0]):
+        for k in range(dist.shape[1]):
+            d = dist[i, k]
+            if kind[i, k] == KIND_NONE:
+                out[i, k, 0] = 0.0
+                out[i, k, 1] = mount_range[k]
+            else:
+                v = 1.0 - (d - dead_zone[k]) / (mount_range[k] - dead_zone[k])
+                out[i, k, 0] = min(max(v, 0.0), 1.0)
+                out[i, k, 1] = d
+            out[i, k, 2] = mount_bearing[k]
+            out[i, k, 3] = kind[i, k] if report_kind else 0.0
+
+
+@njit(cache=True)
+def disc_fraction(signed_depth, radius):
+    """Fraction of a disc of ``radius`` inside a half-plane; ``signed_depth`` is the distance
+    of its centre from the boundary, positive inside. Exact circular-segment area."""
+    a = min(abs(signed_depth) / radius, 1.0)
+    segment = (math.acos(a) - a * math.sqrt(1.0 - a * a)) / math.pi  # smaller cap / disc
+    return 1.0 - segment if signed_depth >= 0.0 else segment
+
+
+def footprint_fraction(signed_depth, radius: float) -> np.ndarray:
+    """:func:`disc_fraction` over an array of depths."""
+    depths = np.atleast_1d(np.asarray(signed_depth, dtype=np.float64))
+    return np.array([disc_fraction(float(d), float(radius)) for d in depths]).reshape(np.shape(signed_depth))
+
+
+@njit(cache=True)
+def target_readings(robot_pos, axis, line, below, radius, threshold, out):
+    """Target-area records (N, K, 4): value = fraction >= threshold, raw = the fraction."""
+    for i in range(robot_pos.shape[0]):
+        coord = robot_pos[i, axis]
+        depth = line - coord if below else coord - line
+        for k in range(radius.shape[0]):
+            f = disc_fraction(depth, radius[k])
+            out[i, k, 0] = 1.0 if f >= threshold[k] else 0.0
+            out[i, k, 1] = f
+            out[i, k, 2] = 0.0
+            out[i, k, 3] = 0.0
+
+
+@njit(cache=True)
+def resources_inside(corners, axis, line, below, out):
+    """out[b] = every corner of resource b is inside the target area."""
+    for b in range(corners.shape[0]):
+        inside = True
+        for k in range(4):
+            coord = corners[b, k, axis]
+            if (line - coord if below else coord - line) < 0.0:
+                inside = False
+        out[b] = inside

@@ -28,10 +28,11 @@ from dataclasses import dataclass, field
 import numpy as np
 import pymunk
 import pymunk.batch as pbatch
+from numba import njit
 
 from evoforage.problems.foraging.config import SIZES, Morphology, TaskConfig
 from evoforage.problems.foraging.fitness import CreditLedger, team_fitness
-from evoforage.problems.foraging.geometry import box_corners
+from evoforage.problems.foraging.geometry import box_corners_into, resources_inside
 
 
 @dataclass
@@ -90,6 +91,30 @@ def drive_towards_bearing(bearing: np.ndarray) -> np.ndarray:
     right = np.where(behind, f - t, f + t)
     scale = np.maximum(np.maximum(np.abs(left), np.abs(right)), 1e-12)
     return np.stack([left / scale, right / scale], axis=-1)
+
+
+@njit(cache=True)
+def actuate(drives, robot_angle, carrying, lo, hi, max_speed, turn_scale, target_direction,
+            ctrl):
+    """Control-body velocities (vx, vy, omega) from wheel drives, into ``ctrl`` (N, 3).
+
+    Robots carrying a resource ignore their drives: the pickup heuristic makes the load head
+    straight for the target area. Welded robots face every way, so this is modelled as the
+    robot's full drive force pointing at the target, without turning the load.
+    """
+    tx, ty = math.cos(target_direction), math.sin(target_direction)
+    for i in range(drives.shape[0]):
+        if carrying[i] >= 0:
+            ctrl[i, 0] = max_speed * tx
+            ctrl[i, 1] = max_speed * ty
+            ctrl[i, 2] = 0.0
+            continue
+        left = min(max(drives[i, 0], lo), hi)
+        right = min(max(drives[i, 1], lo), hi)
+        speed = 0.5 * (left + right) * max_speed
+        ctrl[i, 0] = speed * math.cos(robot_angle[i])
+        ctrl[i, 1] = speed * math.sin(robot_angle[i])
+        ctrl[i, 2] = (right - left) * max_speed * turn_scale
 
 
 class ForagingWorld:
@@ -220,40 +245,57 @@ class ForagingWorld:
         self.welds: dict[int, tuple] = {}
         self.n_attached = np.zeros(m, dtype=np.int64)
         self.collected_mask = np.zeros(m, dtype=bool)
+        self._inside = np.zeros(m, dtype=bool)
         self.ledger = CreditLedger(n, self.task.fitness, self.task.steps)
         self.step_count = 0
         self.done = False
+        # buffers reused every step: records [angle, x, y, vx, vy, omega] per body
         self._read_buffer = pbatch.Buffer()
         self._write_buffer = pbatch.Buffer()
         self._read_fields = (pbatch.BodyFields.ANGLE | pbatch.BodyFields.POSITION
                              | pbatch.BodyFields.VELOCITY | pbatch.BodyFields.ANGULAR_VELOCITY)
         self._write_fields = pbatch.BodyFields.VELOCITY | pbatch.BodyFields.ANGULAR_VELOCITY
-        self._read_state()
-
-    # ------------------------------------------------------------------ state
-    def _read_state(self) -> None:
-        buf = self._read_buffer
-        buf.clear()
-        pbatch.get_space_bodies(self.space, self._read_fields, buf)
-        rec = np.frombuffer(buf.float_buf(), dtype=np.float64).reshape(-1, 6)
-        n, m = self.n_robots, self.n_resources
-        self._records = rec.copy()
+        # rows: robots, control bodies, resources in insertion order, then the static body
+        self._read_buffer.clear()
+        pbatch.get_space_bodies(self.space, self._read_fields, self._read_buffer)
+        rows = len(self._read_buffer.float_buf()) // (6 * 8)
+        self._records = np.zeros((rows, 6))
+        self._velocities = np.zeros((rows, 3))
         self.robot_angle = self._records[:n, 0]
         self.robot_pos = self._records[:n, 1:3]
         self.box_angle = self._records[2 * n:2 * n + m, 0]
         self.box_pos = self._records[2 * n:2 * n + m, 1:3]
-        self.box_corners = box_corners(self.box_pos, self.box_angle, self.box_half)
+        self.box_corners = np.zeros((m, 4, 2))
+        self.inputs = np.zeros((n, self.n_inputs, 4))
+        self._input_slices = []
+        start = 0
+        for plugin in self.morphology.plugins:
+            width = len(plugin.gp_inputs())
+            self._input_slices.append((plugin, self.inputs[:, start:start + width, :]
+                                       if width else np.zeros((n, plugin.n_mounts, 4))))
+            start += width
         self.state = WorldState(self.robot_pos, self.robot_angle, self.params.robot_radius,
                                 self.box_corners, self.box_half, self.task.arena_size,
                                 self.target_line, self.target_axis, self.target_below)
+        self._read_state()
+
+    # ------------------------------------------------------------------ state
+    def _read_state(self) -> None:
+        """Refresh the numpy views (robot_pos, box_corners, ...) from the physics."""
+        buf = self._read_buffer
+        buf.clear()
+        pbatch.get_space_bodies(self.space, self._read_fields, buf)
+        self._records[:] = np.frombuffer(buf.float_buf(), dtype=np.float64).reshape(-1, 6)
+        box_corners_into(self.box_pos, self.box_angle, self.box_half, self.box_corners)
 
     def sense(self) -> np.ndarray:
-        """All GP inputs of all robots: shape (robots, inputs, 4), see READING_COLUMNS."""
-        parts = [plugin.measure(self.state) for plugin in self.morphology.plugins]
-        parts = [p for p, plugin in zip(parts, self.morphology.plugins) if plugin.gp_inputs()]
-        if not parts:
-            return np.zeros((self.n_robots, 0, 4))
-        return np.concatenate(parts, axis=1)
+        """All GP inputs of all robots: shape (robots, inputs, 4), see READING_COLUMNS.
+
+        The array is the world's own buffer, overwritten at the next call.
+        """
+        for plugin, out in self._input_slices:
+            plugin.measure(self.state, out)
+        return self.inputs
 
     @property
     def controlled(self) -> np.ndarray:
@@ -266,29 +308,17 @@ class ForagingWorld:
         robots carrying a resource follow the pickup heuristic instead."""
         p = self.params
         n = self.n_robots
-        drives = np.clip(np.asarray(drives, dtype=np.float64), *p.drive_range)
-        left, right = drives[:, 0], drives[:, 1]
-        speed = 0.5 * (left + right) * p.max_wheel_speed
-        omega = (right - left) * p.max_wheel_speed / (2 * p.wheel_offset * p.robot_radius)
-        rec = self._records
-        ctrl = rec[n:2 * n]
-        ctrl[:, 3] = speed * np.cos(self.robot_angle)
-        ctrl[:, 4] = speed * np.sin(self.robot_angle)
-        ctrl[:, 5] = omega
-        carrying = self.attached_to >= 0
-        if carrying.any():
-            # The pickup heuristic: a carrying robot steers so that its load heads straight
-            # for the target area. Welded robots face every way, so this is modelled as the
-            # robot's full drive force pointing at the target, without turning the load.
-            ctrl[carrying, 3] = p.max_wheel_speed * math.cos(self.target_direction)
-            ctrl[carrying, 4] = p.max_wheel_speed * math.sin(self.target_direction)
-            ctrl[carrying, 5] = 0.0
-        self._write_buffer.set_float_buf(np.ascontiguousarray(rec[:, 3:6]).ravel())
+        vel = self._velocities
+        vel[:] = self._records[:, 3:6]
+        actuate(np.asarray(drives, dtype=np.float64), self.robot_angle, self.attached_to,
+                p.drive_range[0], p.drive_range[1], p.max_wheel_speed,
+                1.0 / (2 * p.wheel_offset * p.robot_radius), self.target_direction, vel[n:2 * n])
+        self._write_buffer.set_float_buf(vel.ravel())
         pbatch.set_space_bodies(self.space, self._write_fields, self._write_buffer)
         self.space.step(p.dt)
         self.step_count += 1
         self._read_state()
-        if self.pickup:
+        if self.touching:
             self._attach_touching()
         self._update_collection()
 
@@ -315,22 +345,25 @@ class ForagingWorld:
         self.n_attached[res] -= 1
 
     def _update_collection(self) -> None:
-        depth = self.state.target_depth(self.box_corners)  # (M, 4)
-        inside = (depth >= 0).all(axis=1)
-        changed = np.nonzero(inside != self.collected_mask)[0]
-        for res in changed:
-            res = int(res)
-            if inside[res]:
-                participants = self._participants(res)
-                for robot in np.nonzero(self.attached_to == res)[0]:
-                    self._release(int(robot))
-                self.ledger.collect(res, self.resource_sizes[res], float(self.values[res]),
-                                    participants, self.step_count)
-            else:
-                self.ledger.knock_out(res, self.resource_sizes[res], self._participants(res),
-                                      self.step_count)
-        self.collected_mask = inside
-        if inside.all() or self.step_count >= self.task.steps:
+        inside = self._inside
+        resources_inside(self.box_corners, self.target_axis, self.target_line,
+                         self.target_below, inside)
+        if not np.array_equal(inside, self.collected_mask):
+            for res in np.flatnonzero(inside != self.collected_mask):
+                res = int(res)
+                if inside[res]:
+                    participants = self._participants(res)
+                    for robot in np.flatnonzero(self.attached_to == res):
+                        self._release(int(robot))
+                    self.ledger.collect(res, self.resource_sizes[res], float(self.values[res]),
+                                        participants, self.step_count)
+                else:
+                    self.ledger.knock_out(res, self.resource_sizes[res],
+                                          self._participants(res), self.step_count)
+            self.collected_mask[:] = inside
+            if inside.all():
+                self.done = True
+        if self.step_count >= self.task.steps:
             self.done = True
 
     def _participants(self, res: int) -> list[int]:

@@ -4,8 +4,9 @@ A sensor plugin is a class with three things:
 
 * ``Config``: a pydantic model of one mounted sensor, as written in a morphology YAML file
   (``type`` plus the plugin's own parameters; unknown fields are rejected);
-* ``measure(state)``: the readings of *every* mount of this kind on *every* robot at once,
-  as one float array of shape ``(robots, mounts, 4)`` whose columns are :data:`READING_COLUMNS`;
+* ``measure(state, out)``: the readings of *every* mount of this kind on *every* robot at
+  once, written into ``out``, a float array of shape ``(robots, mounts, 4)`` whose columns are
+  :data:`READING_COLUMNS` (the world owns the buffer, so a step allocates nothing);
 * ``gp_inputs()``: the GP variables the sensor gives a controller tree, one per mount, each
   with the name of its GP type (``ProximityReading``, ``TypedProximityReading``, ``Boolean``).
 
@@ -27,11 +28,9 @@ Example, a forward-looking sensor that reports how far the robot is from the are
         type_name = "centre"
         Config = CentreConfig
 
-        def measure(self, state):
-            out = self.empty(state)
+        def measure(self, state, out):
             centre = np.array(state.arena_size) / 2
             out[:, 0, 0] = np.linalg.norm(state.robot_pos - centre, axis=1) / 10
-            return out
 
         def gp_inputs(self):
             return [GPInput("CENTRE", "ProximityReading")]
@@ -94,11 +93,8 @@ class Sensor:
     def n_mounts(self) -> int:
         return len(self.configs)
 
-    def empty(self, state: "WorldState") -> np.ndarray:
-        return np.zeros((state.robot_pos.shape[0], self.n_mounts, 4))
-
-    def measure(self, state: "WorldState") -> np.ndarray:
-        """Readings for all robots and mounts, shape (robots, mounts, 4)."""
+    def measure(self, state: "WorldState", out: np.ndarray) -> None:
+        """Write the readings of all robots and mounts into ``out`` (robots, mounts, 4)."""
         raise NotImplementedError
 
     def gp_inputs(self) -> list[GPInput]:
@@ -121,34 +117,31 @@ class Sensor:
 
 
 class ConeSensor(Sensor):
-    """Shared machinery of cone sensors: the numba kernel over all robots and mounts."""
+    """Shared machinery of cone sensors: one numba pass over all robots and mounts."""
+
+    #: whether the reading says what kind of object is seen
+    report_kind: ClassVar[bool] = False
 
     def __init__(self, configs):
         super().__init__(configs)
         self.bearing = np.radians([c.bearing for c in self.configs]).astype(np.float64)
         self.half_fov = np.radians([c.fov / 2.0 for c in self.configs]).astype(np.float64)
         self.range = np.array([c.range for c in self.configs], dtype=np.float64)
-        self._dist = None
-        self._kind = None
+        self.dead_zone = np.array([getattr(c, "dead_zone", 0.0) for c in self.configs])
+        self._dist = np.empty((0, self.n_mounts))
+        self._kind = np.empty((0, self.n_mounts), dtype=np.int64)
 
-    def cone_distances(self, state: "WorldState") -> tuple[np.ndarray, np.ndarray]:
-        from evoforage.problems.foraging.geometry import sense_cones
+    def measure(self, state, out):
+        from evoforage.problems.foraging.geometry import cone_readings
 
         n = state.robot_pos.shape[0]
-        if self._dist is None or self._dist.shape[0] != n:
+        if self._dist.shape[0] != n:
             self._dist = np.empty((n, self.n_mounts))
             self._kind = np.empty((n, self.n_mounts), dtype=np.int64)
-        sense_cones(state.robot_pos, state.robot_angle, state.robot_radius, self.bearing,
-                    self.half_fov, self.range, state.box_corners, state.box_half,
-                    state.arena_size[0], state.arena_size[1], self._dist, self._kind)
-        return self._dist, self._kind
-
-    def fill_record(self, out, dist, kind, value):
-        out[:, :, 0] = value
-        out[:, :, 1] = np.where(np.isfinite(dist), dist, self.range)
-        out[:, :, 2] = self.bearing
-        out[:, :, 3] = kind
-        return out
+        cone_readings(state.robot_pos, state.robot_angle, state.robot_radius, self.bearing,
+                      self.half_fov, self.range, self.dead_zone, self.report_kind,
+                      state.box_corners, state.box_half, state.arena_size[0],
+                      state.arena_size[1], self._dist, self._kind, out)
 
 
 def wrap_angle(a):

@@ -33,8 +33,8 @@ class PickupSensor(Sensor):
         if len(self.configs) != 1:
             raise ValueError("a morphology may have at most one pickup sensor")
 
-    def measure(self, state):
-        return self.empty(state)
+    def measure(self, state, out):
+        pass  # no controller input
 
     def install(self, world):
         cfg = self.configs[0]

@@ -7,7 +7,7 @@ from typing import Literal
 import numpy as np
 from pydantic import Field
 
-from evoforage.problems.foraging.geometry import footprint_fraction
+from evoforage.problems.foraging.geometry import target_readings
 from evoforage.problems.foraging.sensors.base import GPInput, Sensor, SensorConfig
 
 
@@ -24,14 +24,14 @@ class TargetAreaSensor(Sensor):
     Config = TargetAreaConfig
     prefix = "ON_TARGET"
 
-    def measure(self, state):
-        out = self.empty(state)
-        depth = state.target_depth(state.robot_pos)
-        for k, cfg in enumerate(self.configs):
-            fraction = footprint_fraction(depth, cfg.radius)
-            out[:, k, 0] = fraction >= cfg.threshold
-            out[:, k, 1] = fraction
-        return out
+    def __init__(self, configs):
+        super().__init__(configs)
+        self.radius = np.array([c.radius for c in self.configs], dtype=np.float64)
+        self.threshold = np.array([c.threshold for c in self.configs], dtype=np.float64)
+
+    def measure(self, state, out):
+        target_readings(state.robot_pos, state.target_axis, state.target_line,
+                        state.target_below, self.radius, self.threshold, out)
 
     def variable_names(self):
         return [cfg.name or ("ON_TARGET" if k == 0 else f"ON_TARGET{k}")

@@ -4,7 +4,6 @@ from __future__ import annotations
 
 from typing import Literal
 
-import numpy as np
 from pydantic import Field
 
 from evoforage.problems.foraging.sensors.base import ConeSensor, ConeSensorConfig, GPInput
@@ -23,10 +22,7 @@ class TypedSensor(ConeSensor):
     Config = TypedConfig
     prefix = "T"
 
-    def measure(self, state):
-        dist, kind = self.cone_distances(state)
-        value = np.where(np.isfinite(dist), 1.0 - dist / self.range, 0.0)
-        return self.fill_record(self.empty(state), dist, kind, value)
+    report_kind = True  # reading 1 - d / range and the kind of the closest object
 
     def gp_inputs(self):
         return [GPInput(name, "TypedProximityReading") for name in self.variable_names()]

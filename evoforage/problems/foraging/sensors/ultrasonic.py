@@ -4,7 +4,6 @@ from __future__ import annotations
 
 from typing import Literal
 
-import numpy as np
 from pydantic import Field, model_validator
 
 from evoforage.problems.foraging.sensors.base import ConeSensor, ConeSensorConfig, GPInput
@@ -34,16 +33,7 @@ class UltrasonicSensor(ConeSensor):
     Config = UltrasonicConfig
     prefix = "U"
 
-    def __init__(self, configs):
-        super().__init__(configs)
-        self.dead_zone = np.array([c.dead_zone for c in self.configs])
-
-    def measure(self, state):
-        dist, kind = self.cone_distances(state)
-        value = 1.0 - (dist - self.dead_zone) / (self.range - self.dead_zone)
-        value = np.where(np.isfinite(dist), np.clip(value, 0.0, 1.0), 0.0)
-        # an ultrasonic sensor cannot tell what it sees: kind is reported as 0 (none)
-        return self.fill_record(self.empty(state), dist, 0, value)
+    report_kind = False  # an ultrasonic sensor cannot tell what it sees
 
     def gp_inputs(self):
         return [GPInput(name, "ProximityReading") for name in self.variable_names()]
