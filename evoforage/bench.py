@@ -1,7 +1,185 @@
-"""``evoforage bench``: where the time of a fitness evaluation goes (filled in by issue 4)."""
+"""``evoforage bench``: where the time of a fitness evaluation goes, measured in one run.
+
+Every figure comes from the same world (task, morphology, seed):
+
+* ``physics_us_per_step``: pymunk's ``space.step`` alone, robots driving on constant wheel
+  commands: no sensing, no controllers, no bookkeeping. The floor.
+* ``episode_us_per_step``: the real evaluation step (``ForagingWorld.run_episode``): all
+  sensors, one compiled random tree per robot (ramped half-and-half, depth 5), actuation, the
+  pickup heuristic and fitness bookkeeping.
+* ``evals_per_hour_serial`` / ``_parallel``: full evaluations (``evaluate_team`` tasks, as a run
+  sends them) through the serial and the process executor, scaled to the task's step limit.
+* ``peak_rss_mb``: the largest resident set of a process-pool worker.
+* ``scaling``: episode cost per robot-step with 20, 80 and 320 robots in the same arena.
+* ``paper_run_hours``: 22 050 evaluations (70 generations x 315 episodes of the ``paper``
+  preset) at the parallel rate, worst case (no early finish).
+"""
 
 from __future__ import annotations
 
+import json
+import math
+import os
+import resource
+import time
+
+import numpy as np
+
+PAPER_EVALUATIONS = 70 * 3 * 35 * 3  # generations x shuffles x teams of 20 from 700 x episodes
+
+
+def _random_team(pset, robots: int, seed: int) -> list[str]:
+    from evoforage.engine.trees import ramped_half_and_half
+
+    return [str(t) for t in ramped_half_and_half(pset, np.random.default_rng(seed), robots, 2, 5)]
+
+
+def _world_and_team(morphology: str, task: str, robots: int, steps: int, seed: int):
+    from evoforage.problems.foraging.config import load_morphology, load_task
+    from evoforage.problems.foraging.controllers import TreeTeamController
+    from evoforage.problems.foraging.world import ForagingWorld
+
+    morph = load_morphology(morphology)
+    task_cfg = load_task(task).model_copy(update={"robots": robots, "steps": steps})
+    controller = TreeTeamController(morph, [])
+    controller.set_trees(_random_team(controller.pset, robots, seed))
+    return ForagingWorld(task_cfg, morph), controller, morph, task_cfg
+
+
+def physics_us_per_step(world, seed: int, steps: int) -> float:
+    world.reset(seed)
+    drives = np.tile([1.0, 0.8], (world.n_robots, 1))  # wide circles: robots meet and push
+    world.step(drives)  # sets the control bodies' velocities once
+    dt = world.params.dt
+    space = world.space
+    start = time.perf_counter()
+    for _ in range(steps):
+        space.step(dt)
+    return (time.perf_counter() - start) / steps * 1e6
+
+
+def episode_us_per_step(world, controller, seed: int, repeats: int = 2) -> float:
+    world.run_episode(controller, seed=seed, steps=20)  # JIT and caches warm
+    best = math.inf
+    for r in range(repeats):
+        start = time.perf_counter()
+        result = world.run_episode(controller, seed=seed + r)
+        best = min(best, (time.perf_counter() - start) / result.steps * 1e6)
+    return best
+
+
+def bench_task(task: dict) -> dict:
+    """A run's evaluation plus the worker's peak memory (for the process executor)."""
+    from evoforage.problems.foraging.problem import evaluate_team
+
+    out = evaluate_team(task)
+    out["peak_rss_mb"] = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024.0
+    return out
+
+
+def _evaluation_tasks(morphology: str, task: str, robots: int, steps: int, count: int, seed: int):
+    from evoforage.problems.foraging.problem import ForagingProblem, resolve_experiment
+
+    exp = resolve_experiment(morphology=morphology, task=task, robots=robots, steps=steps)
+    problem = ForagingProblem(exp)
+    return [{"world": problem.world_spec, "members": list(range(robots)),
+             "trees": _random_team(problem.psets[0], robots, seed + k), "seed": seed + k}
+            for k in range(count)]
+
+
+def evaluation_rates(morphology, task, robots, steps, workers, seed, step_limit) -> dict:
+    from evoforage.engine.evaluators import ProcessExecutor, SerialExecutor
+
+    per_worker = 3
+    tasks = _evaluation_tasks(morphology, task, robots, steps, per_worker * workers, seed)
+    scale = step_limit / steps  # evaluations of the full step limit, worst case
+
+    serial = SerialExecutor()
+    serial.map(bench_task, tasks[:1])  # warm
+    start = time.perf_counter()
+    serial.map(bench_task, tasks[:per_worker])
+    serial_s = (time.perf_counter() - start) / per_worker * scale
+
+    with ProcessExecutor(workers) as pool:
+        pool.map(bench_task, tasks[:workers])  # start the workers, JIT caches loaded
+        start = time.perf_counter()
+        outcomes = pool.map(bench_task, tasks)
+        parallel_s = (time.perf_counter() - start) / len(tasks) * scale
+    failed = [o.error for o in outcomes if not o.ok]
+    if failed:
+        raise RuntimeError(f"benchmark evaluation failed: {failed[0]}")
+    return {"evals_per_hour_serial": 3600.0 / serial_s,
+            "evals_per_hour_parallel": 3600.0 / parallel_s,
+            "parallel_speedup": serial_s / parallel_s,
+            "peak_rss_mb": max(o.value["peak_rss_mb"] for o in outcomes)}
+
+
+def run_bench(morphology: str = "3U", task: str = "medium", robots: int = 20, steps: int = 1000,
+              workers: int | None = None, seed: int = 1) -> dict:
+    from evoforage.problems.foraging.config import load_task
+
+    workers = workers or os.cpu_count() or 1
+    step_limit = load_task(task).steps
+    world, controller, _, _ = _world_and_team(morphology, task, robots, steps, seed)
+    physics = physics_us_per_step(world, seed, steps)
+    episode = episode_us_per_step(world, controller, seed)
+    rates = evaluation_rates(morphology, task, robots, steps, workers, seed, step_limit)
+    scaling = {}
+    for n in (20, 80, 320):
+        w, c, _, _ = _world_and_team(morphology, task, n, max(100, steps // 5), seed)
+        scaling[str(n)] = episode_us_per_step(w, c, seed, repeats=1) / n
+    return {
+        "physics_us_per_step": physics,
+        "episode_us_per_step": episode,
+        "ratio": episode / physics,
+        "robot_steps_per_s": robots * 1e6 / episode,
+        **rates,
+        "scaling": scaling,
+        "scaling_ratio": scaling["320"] / scaling["20"],
+        "paper_run_hours": PAPER_EVALUATIONS / rates["evals_per_hour_parallel"],
+    }
+
+
+TARGETS = {"ratio": ("<=", 3.0), "parallel_speedup": (">=", 1.8), "peak_rss_mb": ("<=", 250),
+           "paper_run_hours": ("<=", 2.0), "scaling_ratio": ("<=", 1.5),
+           "episode_us_per_step": ("<=", 45.0)}
+
+
+def cmd_bench(args) -> int:
+    from evoforage.problems.foraging.config import load_morphology
+
+    load_morphology(args.morphology)  # bad input fails here, with exit code 2
+    workers = args.workers or os.cpu_count() or 1
+    out = run_bench(args.morphology, args.task, args.robots, args.steps, workers, args.seed)
+    if args.json:
+        print(json.dumps(out, indent=2))
+        return 0
+    print(f"evoforage bench: {args.morphology} on {args.task}, {args.robots} robots, "
+          f"{args.steps} steps, {workers} workers")
+    for key, value in out.items():
+        if key == "scaling":
+            continue
+        target = TARGETS.get(key)
+        note = ""
+        if target:
+            op, limit = target
+            ok = value <= limit if op == "<=" else value >= limit
+            note = f"   (target {op} {limit}: {'met' if ok else 'MISSED'})"
+        print(f"  {key:24s} {value:14.2f}{note}")
+    print("  scaling (us per robot-step): "
+          + ", ".join(f"{n} robots {v:.2f}" for n, v in out["scaling"].items()))
+    return 0
+
 
 def register(subparsers) -> None:
-    pass
+    from evoforage.cli import _positive
+
+    bench = subparsers.add_parser("bench", help="measure the evaluation path against bare physics")
+    bench.add_argument("--morphology", default="3U")
+    bench.add_argument("--task", default="medium")
+    bench.add_argument("--robots", type=_positive, default=20)
+    bench.add_argument("--steps", type=_positive, default=1000)
+    bench.add_argument("--workers", type=_positive)
+    bench.add_argument("--seed", type=int, default=1)
+    bench.add_argument("--json", action="store_true")
+    bench.set_defaults(func=cmd_bench)

@@ -208,9 +208,12 @@ def test_robot_just_inside_and_just_outside_cone_edge(side):
         target = ORIGIN + centre_dist * np.array([math.cos(a), math.sin(a)])
         d, k = one_mount([[10.0, 10.0], target])
         if seen:
-            # seen along the edge ray, which grazes it at the tangent point
+            # seen along the edge ray, which only just cuts it, near the tangent point
             assert k == KIND_ROBOT
-            assert d == pytest.approx(math.sqrt(centre_dist ** 2 - R ** 2), abs=1e-3)
+            off = spread + eps  # angle between the edge ray and the centre's direction
+            entry = centre_dist * math.cos(off) - math.sqrt(R ** 2 - (centre_dist * math.sin(off)) ** 2)
+            assert d == pytest.approx(entry, abs=1e-9)
+            assert d == pytest.approx(math.sqrt(centre_dist ** 2 - R ** 2), abs=5e-3)
         else:
             assert k == KIND_NONE
 
@@ -251,9 +254,9 @@ def test_robot_behind_box_is_occluded():
 
 
 def test_wall_in_view():
-    # robot 2 m from the right wall, facing it; 70 degree cone
+    # a robot facing the right wall, its sensor 2 m from it; 70 degree cone
     d, k, _ = kernel([[18.0 - R, 10.0]], [0.0], [0.0], [HALF], [4.0])
-    assert (int(k[0, 0]), float(d[0, 0])) == (KIND_WALL, pytest.approx(2.0 - R, abs=1e-9))
+    assert (int(k[0, 0]), float(d[0, 0])) == (KIND_WALL, pytest.approx(2.0, abs=1e-9))
     # at 45 degrees to the wall the nearest point in the cone is on the cone's edge ray
     d, k, _ = kernel([[18.0, 10.0]], [math.radians(45)], [0.0], [math.radians(10)], [4.0])
     ox = 18.0 + R * math.cos(math.radians(45))
@@ -285,7 +288,7 @@ def test_small_box_at_four_metres_on_the_cone_edge_is_detected():
 
 def test_fov_360_sees_all_round():
     half = math.pi
-    behind = ORIGIN + [-1.0 - R - R, 0.0]  # a robot behind the sensing robot
+    behind = ORIGIN + [-(2 * R + 1.0 + R), 0.0]  # a robot 1 m behind the sensing robot
     d, k = one_mount([[10.0, 10.0], behind], half=half, rng=3.0)
     assert k == KIND_ROBOT
     # from the sensor on the front rim: 2 R to the robot's back, then 1 m to the other
@@ -307,9 +310,10 @@ def test_object_overlapping_the_sensor_reads_zero():
 
 
 def test_own_body_is_not_seen_and_mounts_are_on_the_rim():
-    # a single robot, sensors all round: only walls, at distance (wall - centre - R)
+    # a single robot, sensors all round: only walls (the one ahead is out of range), at
+    # distance (wall - centre - R)
     bearings = np.radians([0, 90, 180, 270])
-    d, k, _ = kernel([[3.0, 5.0]], [0.0], bearings, [math.radians(5)] * 4, [6.0] * 4,
+    d, k, _ = kernel([[3.0, 5.0]], [0.0], bearings, [math.radians(5)] * 4, [16.0] * 4,
                      arena=(20.0, 20.0))
     assert list(k[0]) == [KIND_NONE, KIND_WALL, KIND_WALL, KIND_WALL]
     assert d[0, 1:] == pytest.approx([15.0 - R, 3.0 - R, 5.0 - R])
@@ -327,6 +331,14 @@ def state(robot_pos, robot_angle, box_pos=(), box_angle=(), box_half=(), arena=(
                       box_half, arena, target_line, 1, True)
 
 
+def read(sensor, s):
+    """The sensor's records for every robot and mount: (robots, mounts, 4)."""
+    out = np.full((s.robot_pos.shape[0], sensor.n_mounts, 4), np.nan)
+    sensor.measure(s, out)
+    assert not np.isnan(out).any(), "measure must fill every column of every record"
+    return out
+
+
 def sensor_of(yaml_sensors: str):
     morph = morphology_from_text("name: t\nsensors:\n" + yaml_sensors)
     assert len(morph.plugins) == 1
@@ -337,7 +349,7 @@ def sensor_of(yaml_sensors: str):
 def test_ultrasonic_reading_document_rule(d):
     sensor = sensor_of("  - type: ultrasonic\n")
     s = state([10.0, 10.0], 0.0, [ORIGIN + [d + 0.2, 0.0]], [0.0], [0.2])
-    rec = sensor.measure(s)
+    rec = read(sensor, s)
     assert rec.shape == (1, 1, 4)
     assert rec[0, 0, 0] == pytest.approx(1.0 - d / 4.0, abs=1e-9)
     assert rec[0, 0, 1] == pytest.approx(d, abs=1e-9)  # raw distance
@@ -351,12 +363,12 @@ def test_ultrasonic_reading_document_rule(d):
 def test_ultrasonic_reading_original_dead_zone(d, expected):
     sensor = sensor_of("  - type: ultrasonic\n    dead_zone: 0.2\n")
     s = state([10.0, 10.0], 0.0, [ORIGIN + [d + 0.2, 0.0]], [0.0], [0.2])
-    assert sensor.measure(s)[0, 0, 0] == pytest.approx(expected, abs=1e-9)
+    assert read(sensor, s)[0, 0, 0] == pytest.approx(expected, abs=1e-9)
 
 
 def test_ultrasonic_nothing_in_view_reads_zero_with_raw_range():
     sensor = sensor_of("  - type: ultrasonic\n    bearing: 90\n")
-    rec = sensor.measure(state([10.0, 10.0], 0.0))
+    rec = read(sensor, state([10.0, 10.0], 0.0))
     assert rec[0, 0, 0] == 0.0
     assert rec[0, 0, 1] == 4.0
     assert rec[0, 0, 2] == pytest.approx(math.pi / 2)
@@ -370,28 +382,36 @@ def test_typed_sensor_kinds_and_values():
     other = r0 + [0.0, R + 0.6 + R]
     box = r0 + [R + 0.3 + 0.2, 0.0]
     s = state([r0, other], [0.0, 1.0], [box], [0.0], [0.2])
-    rec = sensor.measure(s)[0]
+    rec = read(sensor, s)[0]
     assert list(rec[:, 3]) == [KIND_RESOURCE, KIND_ROBOT, KIND_NONE, KIND_NONE]
     assert rec[0, 0] == pytest.approx(1 - 0.3 / 1.0)
     assert rec[1, 0] == pytest.approx(1 - 0.6 / 1.0)
     assert rec[2, 0] == 0.0 and rec[3, 0] == 0.0  # the wall is 1.35 m away: out of range
     s = state([[10.0, 0.8], other], [0.0, 1.0])
-    rec = sensor.measure(s)[0]
+    rec = read(sensor, s)[0]
     assert rec[3, 3] == KIND_WALL
     assert rec[3, 0] == pytest.approx(1 - (0.8 - R) / 1.0)
     assert list(rec[:, 2]) == pytest.approx(np.radians([0, 90, 180, 270]))
 
 
 def test_typed_sensor_kind_codes_match_gp_object_types():
+    """The GP's ObjectType literals ROBOT, RESOURCE, WALL are the kernel's kind codes, so
+    ReadingIsOfType on a typed reading tells them apart."""
+    from evoforage.engine.trees import compile_tree, parse_tree
     from primitives.foraging import build_pset
 
     morph = morphology_from_text("name: t\nsensors:\n  - type: typed\n")
     pset = build_pset(morph.gp_inputs)
-    names = {"RESOURCE": KIND_RESOURCE, "ROBOT": KIND_ROBOT, "WALL": KIND_WALL}
-    values = {t.name: t.value for ts in pset.terminals.values() for t in ts
-              if getattr(t, "name", None) in names}
-    assert values == names
-    assert len({KIND_NONE, KIND_ROBOT, KIND_RESOURCE, KIND_WALL}) == 4
+    assert [i.name for i in morph.gp_inputs] == ["T0"]
+    codes = {"ROBOT": KIND_ROBOT, "RESOURCE": KIND_RESOURCE, "WALL": KIND_WALL}
+    assert len(set(codes.values()) | {KIND_NONE}) == 4
+    for name in codes:
+        tree = compile_tree(parse_tree(
+            f"IF_WheelDrive(ReadingIsOfType(T0, {name}), SpotTurnLeft, SpotTurnRight)", pset), pset)
+        for other, code in codes.items():
+            got = tree((0.5, 0.5, 0.0, float(code)))
+            assert tuple(got) == ((-1.0, 1.0) if other == name else (1.0, -1.0))
+        assert tuple(tree((0.0, 1.0, 0.0, float(KIND_NONE)))) == (1.0, -1.0)
 
 
 def numeric_fraction(depth, radius, n=200_001):
@@ -423,7 +443,7 @@ def test_target_area_boolean_at_threshold_half():
     sensor = sensor_of("  - type: target_area\n")
     ys = [1.0, 2.0 - 1e-3, 2.0, 2.0 + 1e-3, 2.1, 2.2]
     s = state([[5.0 + i, y] for i, y in enumerate(ys)], np.zeros(len(ys)))
-    rec = sensor.measure(s)[:, 0]
+    rec = read(sensor, s)[:, 0]
     assert list(rec[:, 0]) == [1.0, 1.0, 1.0, 0.0, 0.0, 0.0]
     assert rec[:, 1] == pytest.approx([footprint_fraction(np.array([2.0 - y]), 0.15)[0] for y in ys])
     assert rec[2, 1] == pytest.approx(0.5)
@@ -436,7 +456,7 @@ def test_target_area_custom_threshold_and_radius():
     depth = np.linspace(0, 0.1, 100_001)
     need = depth[np.argmax(footprint_fraction(depth, 0.1) >= 0.9)]
     s = state([[5.0, 2.0 - need - 1e-4], [6.0, 2.0 - need + 1e-4]], [0.0, 0.0])
-    assert list(sensor.measure(s)[:, 0, 0]) == [1.0, 0.0]
+    assert list(read(sensor, s)[:, 0, 0]) == [1.0, 0.0]
 
 
 def test_target_area_line_follows_task_fraction():

@@ -46,8 +46,9 @@ code was consulted where it helps):
   at completion (not at commitment).  On the step it arrives it completes
   rather than reconsiders.  ``R_i`` is learned as an exponential average
   (rate 0.1) of the observed bounty increase per step of the same task
-  instance, observed whenever the agent decides; with the default constant
-  rate it stays 1.
+  instance, observed whenever the agent decides from idle (not on every
+  reconsideration, to keep the per-step cost down); with the default
+  constant rate it stays 1.
 * The unreliable collaborators of experiment 4 do not run the method: they
   pick a random task nobody has committed to (the original ``BadValuator``).
 """

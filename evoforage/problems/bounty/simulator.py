@@ -768,7 +768,6 @@ def _turn(ist, fst, ip, fp, ai, af, ti, Tt, Ps, Pc, Rr, Rb, Rs, Ri, feat, cand, 
         return 0
     if ai[a, A_ABANDON] == 1:
         ai[a, A_NEXT] = s + 1
-        _observe_rates(ti, fp, Rr, Rb, Rs, Ri, a, s)
         vcur = _learn_value(ai, ti, ip, fp, Tt, Ps, Pc, Rr, a, c, s)
         C = ti.shape[0]
         best = vcur
@@ -909,6 +908,11 @@ def _run(ist, fst, ip, fp, ai, af, ti, Tt, Ps, Pc, Rr, Rb, Rs, Ri, sched, bins, 
         while ist[I_POS] < n:
             pos = ist[I_POS]
             a = perm[pos]
+            # an agent with nothing to do this step is skipped without a call:
+            # idle agents that found no task keep a stale A_NEXT <= s
+            if ai[a, A_NEXT] > s:
+                ist[I_POS] += 1
+                continue
             if _turn(ist, fst, ip, fp, ai, af, ti, Tt, Ps, Pc, Rr, Rb, Rs, Ri, feat, cand, work, a, s, pos, rng) == 1:
                 ist[I_PENDING] = a
                 return 1
