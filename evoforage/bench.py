@@ -40,7 +40,7 @@ def _world_and_team(morphology: str, task: str, robots: int, steps: int, seed: i
     from evoforage.problems.foraging.world import ForagingWorld
 
     morph = load_morphology(morphology)
-    task_cfg = load_task(task).model_copy(update={"robots": robots, "steps": steps})
+    task_cfg = load_task(task, robots=robots, steps=steps)
     controller = TreeTeamController(morph, [])
     controller.set_trees(_random_team(controller.pset, robots, seed))
     return ForagingWorld(task_cfg, morph), controller, morph, task_cfg

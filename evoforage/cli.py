@@ -64,7 +64,7 @@ def _replay_controller(spec: str, db: str, robots: int):
 
 
 def cmd_simulate(args) -> int:
-    from evoforage.problems.foraging.config import load_morphology, load_task
+    from evoforage.problems.foraging.config import load_morphology, load_task, with_overrides
     from evoforage.problems.foraging.controllers import make_controller
     from evoforage.problems.foraging.render import GifRecorder, render_png
     from evoforage.problems.foraging.world import ForagingWorld
@@ -83,8 +83,7 @@ def cmd_simulate(args) -> int:
         morph = load_morphology(args.morphology)
         task = load_task(args.task or "small")
         controller = make_controller(args.controller, morph)
-    update = {k: v for k, v in (("steps", args.steps), ("robots", args.robots)) if v is not None}
-    task = task.model_copy(update=update)
+    task = with_overrides(task, steps=args.steps, robots=args.robots)
     if args.controller.startswith("run:") and len(controller.tree_strings) > 1:
         controller.set_trees([controller.tree_strings[i % len(controller.tree_strings)]
                               for i in range(task.robots)])

@@ -112,6 +112,14 @@ class RandomSource:
         return self.rng.random()
 
 
+#: names a sensor variable may not take (every function and terminal of the set)
+RESERVED_NAMES = frozenset(
+    ["WheelDriveFromFloats", "WheelDriveFromBearing", "ScaleWheelDrive", "ReadingToFloat",
+     "ReadingToDistance", "ReadingToBearing", "ReadingPresent", "GT", "ReadingIsOfType",
+     "SpotTurnLeft", "SpotTurnRight", "RandomBearing", "RESOURCE", "ROBOT", "WALL",
+     "B0", "B90", "B180", "B270"] + [f"IF_{name}" for name in GP_TYPES])
+
+
 def build_pset(gp_inputs, random_source: Callable[[], float] | None = None,
                max_depth: int = 7, original_bearing_literals: bool = False,
                sensor_bearings: dict[str, float] | None = None) -> TypedPrimitiveSet:

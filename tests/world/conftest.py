@@ -7,8 +7,6 @@ them. ``Scene.put_robot`` / ``Scene.put_box`` move a body (and zero its velocity
 
 from __future__ import annotations
 
-import math
-
 import numpy as np
 import pytest
 
@@ -95,7 +93,3 @@ def make_scene():
         return Scene(ForagingWorld(task, morphology), seed)
 
     return make
-
-
-def heading(vx: float, vy: float) -> float:
-    return math.atan2(vy, vx)

@@ -315,3 +315,41 @@ def test_time_scaled_value_in_world(make_scene, no_pickup):
     w.step(np.zeros((1, 2)))
     collect_by_teleport(scene, 0)  # collected at step 3 of 100
     assert w.ledger.individual[0] == pytest.approx(1.0 - 0.9 * 3 / 100)
+
+
+# ---------------------------------------------------------------- other target sides
+@pytest.mark.parametrize("side", ["bottom", "top", "left", "right"])
+def test_resources_start_outside_the_target_area(side):
+    from evoforage.problems.foraging.config import TaskConfig
+
+    world = ForagingWorld(TaskConfig(resources={"small": 5, "medium": 5, "large": 5}, robots=3,
+                                     target_side=side, target_fraction=0.2), load_morphology("1U"))
+    for seed in range(4):
+        world.reset(seed)
+        depth = world.state.target_depth(world.box_corners)
+        assert (depth < 0).all(), (side, seed)
+        world.step(np.zeros((3, 2)))
+        assert not world.collected_mask.any()
+
+
+@pytest.mark.parametrize("side, start, facing", [
+    ("bottom", (10.0, 3.0), -math.pi / 2), ("top", (10.0, 17.0), math.pi / 2),
+    ("left", (3.0, 10.0), math.pi), ("right", (17.0, 10.0), 0.0),
+])
+def test_carrier_delivers_to_any_side(make_scene, with_pickup, side, start, facing):
+    scene = make_scene(with_pickup, robots=1, small=1, target_side=side)
+    w = scene.world
+    start = np.array(start)
+    ahead = np.array([math.cos(facing), math.sin(facing)])
+    # the robot faces away from the strip, the box in front of it: it welds, then the
+    # heuristic carries the box into the strip anyway
+    scene.put_robot(0, start, facing + math.pi)
+    scene.put_box(0, start - ahead * (R + 0.2 + 0.003))
+    scene.refresh()
+    for _ in range(200):
+        w.step(np.zeros((1, 2)))
+        if w.collected_mask[0]:
+            break
+    assert w.collected_mask[0], side
+    assert w.ledger.individual.tolist() == [1.0]
+    assert (w.state.target_depth(w.box_corners[0]) >= 0).all()

@@ -49,35 +49,41 @@ def boundary_samples(robot_pos, corners, arena, spacing):
 
 
 def reference_cones(robot_pos, robot_angle, bearings, half_fovs, ranges, corners, arena,
-                    spacing=1e-3, widen=0.0, reach=0.0):
+                    spacing=1e-3, brackets=((0.0, 0.0),)):
     """Nearest object point inside each sensor's sector, per kind, by brute force.
 
     The nearest point of an object inside a sector (a set star-shaped around its apex) always
     lies on the object's boundary, so sampling the boundaries densely and keeping the nearest
-    sample inside the sector finds it to within the sample spacing. ``widen`` (radians) and
-    ``reach`` (metres) grow (or, negative, shrink) the sector, to bracket the exact answer.
+    sample inside the sector finds it to within the sample spacing. Each ``(widen, reach)`` in
+    ``brackets`` grows (or, negative, shrinks) the sector by ``widen`` radians each side and
+    ``reach`` metres, to bracket the exact answer.
 
-    Returns (robots, mounts, 4): column ``kind`` is the distance to the nearest sample of that
-    kind (ROBOT, RESOURCE, WALL), inf when none; column 0 is unused.
+    Returns one array (robots, mounts, 4) per bracket: column ``kind`` is the distance to the
+    nearest sample of that kind (ROBOT, RESOURCE, WALL), inf when none; column 0 is unused.
     """
     pts, kinds, owners = boundary_samples(robot_pos, corners, arena, spacing)
     n, k = len(robot_pos), len(bearings)
-    out = np.full((n, k, 4), np.inf)
+    outs = [np.full((n, k, 4), np.inf) for _ in brackets]
+    max_reach = max(r for _, r in brackets)
     for i in range(n):
         for m in range(k):
             direction = robot_angle[i] + bearings[m]
             origin = robot_pos[i] + R * np.array([math.cos(direction), math.sin(direction)])
             v = pts - origin
+            # only samples that could be in range (a cheap square test first)
+            near = ((np.abs(v[:, 0]) <= ranges[m] + max_reach)
+                    & (np.abs(v[:, 1]) <= ranges[m] + max_reach) & (owners != i))
+            v, kind_of = v[near], kinds[near]
             dist = np.hypot(v[:, 0], v[:, 1])
             off_axis = np.abs((np.arctan2(v[:, 1], v[:, 0]) - direction + math.pi)
                               % (2 * math.pi) - math.pi)
-            in_sector = ((owners != i) & (dist <= ranges[m] + reach)
-                         & (off_axis <= half_fovs[m] + widen))
-            for kind in (KIND_ROBOT, KIND_RESOURCE, KIND_WALL):
-                sel = in_sector & (kinds == kind)
-                if sel.any():
-                    out[i, m, kind] = dist[sel].min()
-    return out
+            for out, (widen, reach) in zip(outs, brackets):
+                in_sector = (dist <= ranges[m] + reach) & (off_axis <= half_fovs[m] + widen)
+                for kind in (KIND_ROBOT, KIND_RESOURCE, KIND_WALL):
+                    sel = in_sector & (kind_of == kind)
+                    if sel.any():
+                        out[i, m, kind] = dist[sel].min()
+    return outs
 
 
 def kernel(robot_pos, robot_angle, bearings, half_fovs, ranges, box_pos=(), box_angle=(),
@@ -140,8 +146,8 @@ def test_kernel_matches_sampling_reference_on_random_scenes():
                                      sc["box_angle"], sc["box_half"], sc["arena"])
         args = (sc["robot_pos"], sc["robot_angle"], sc["bearings"], sc["half_fovs"],
                 sc["ranges"], corners, sc["arena"], spacing)
-        inner = reference_cones(*args, widen=-widen, reach=-reach)  # >= the exact answer
-        outer = reference_cones(*args, widen=widen, reach=reach)  # <= it (up to sampling)
+        # the shrunk sector's answer is >= the exact one, the grown one's <= (up to sampling)
+        inner, outer = reference_cones(*args, brackets=((-widen, -reach), (widen, reach)))
         for i in range(len(sc["robot_pos"])):
             for m in range(len(sc["bearings"])):
                 kinds_seen[int(kind[i, m])] += 1
@@ -276,8 +282,8 @@ def test_small_box_at_four_metres_on_the_cone_edge_is_detected():
     # the sliver is a right-angled corner: it enters the edge ray 1 cm before the corner
     assert d == pytest.approx(3.94, abs=2e-3)
     corners = box_corners(np.array([centre]), np.array([angle]), np.array([0.2]))
-    ref = reference_cones(np.array([[10.0, 10.0]]), np.array([0.0]), [0.0], [HALF], [4.0],
-                          corners, (20.0, 20.0), spacing=2e-4)
+    (ref,) = reference_cones(np.array([[10.0, 10.0]]), np.array([0.0]), [0.0], [HALF], [4.0],
+                             corners, (20.0, 20.0), spacing=2e-4)
     assert d == pytest.approx(ref[0, 0, KIND_RESOURCE], abs=5e-4)
     # and a plain box side-on at the edge, 4 m out, centre outside the cone
     a = HALF + math.radians(2.0)
@@ -469,3 +475,31 @@ def test_target_area_line_follows_task_fraction():
     assert w.target_line == pytest.approx(4.0)  # the original simulator's 4 m
     top = ForagingWorld(TaskConfig(robots=1, target_side="top"), morph)
     assert top.target_line == pytest.approx(18.0) and not top.target_below
+
+
+# ============================================================================ through the world
+def test_world_sense_lays_out_inputs_in_gp_input_order(make_scene):
+    from evoforage.problems.foraging.config import load_morphology
+
+    morph = load_morphology("4U3T")
+    assert [i.name for i in morph.gp_inputs] == [
+        "U0", "U90", "U180", "U270", "T0", "T90", "T270", "ON_TARGET"]
+    scene = make_scene(morph, robots=2, small=1)
+    w = scene.world
+    scene.put_robot(0, (10.0, 1.0), 0.0)  # in the target strip
+    scene.put_box(0, (10.0 + R + 0.5 + 0.2, 1.0))  # 0.5 m ahead of robot 0's front sensor
+    scene.put_robot(1, (10.0, 1.0 + R + 0.8 + R), 0.0)  # 0.8 m to its left
+    scene.refresh()
+    inputs = w.sense()
+    assert inputs.shape == (2, 8, 4)
+    u0, u90, u180, u270, t0, t90, t270, on = inputs[0]
+    assert u0[0] == pytest.approx(1 - 0.5 / 4) and u0[3] == KIND_NONE
+    assert t0[0] == pytest.approx(1 - 0.5 / 1) and t0[3] == KIND_RESOURCE
+    assert u90[0] == pytest.approx(1 - 0.8 / 4)
+    assert t90[0] == pytest.approx(1 - 0.8 / 1) and t90[3] == KIND_ROBOT
+    assert u270[0] == pytest.approx(1 - (1.0 - R) / 4)  # the bottom wall, y = 0
+    assert t270[0] == pytest.approx(1 - (1.0 - R)) and t270[3] == KIND_WALL
+    # behind: the bottom wall, first met by the cone's lower edge ray (215 degrees)
+    assert u180[0] == pytest.approx(1 - (1.0 / math.sin(math.radians(35))) / 4)
+    assert on[0] == 1.0 and on[1] == 1.0
+    assert inputs[0, :, 2] == pytest.approx(np.radians([0, 90, 180, 270, 0, 90, 270, 0]))

@@ -29,9 +29,13 @@ code was consulted where it helps):
   completion" (SPEC, original ``getLastAgentsWorkingOnTask``): the latter.
 * Exclusive: Simple's rule restricted to tasks nobody has committed to (no
   one can lose, so P stays 1 and the rule is B/T).
-* Greedy: ``B / max(1, |home - centre|_1)`` over uncommitted tasks (the
-  class centre, not the noisy actual position: "knows the true expected
-  time"); the original's tiny ``+0.0025`` tie-breaking term is omitted.
+* Greedy: ``B / max(1, |home - centre|_1)`` over uncommitted tasks (SPEC;
+  the original's ``SemiOptimalValuator`` uses the class centre, and its tiny
+  ``+0.0025`` tie-breaking term is omitted here).  The document says Greedy
+  "knows the true E(T_i)"; the distance to the centre underestimates that
+  (``E|x + noise| >= |x|``, markedly so for classes near home), so
+  ``greedy-expected`` uses the exact expectation over the respawn noise
+  (``E|dx + round(5 Z)| + E|dy + round(5 Z)|``) instead.
 * Auction: when an auction agent is idle, the idle auction agents and the
   free tasks are greedily paired by the highest ``B P / T`` (each agent's
   own tables); the agent takes the task it is paired with (or waits).
@@ -44,7 +48,11 @@ code was consulted where it helps):
   must start all over again"), it starts walking next step, its ``t``
   restarts, no P update is made for the abandoned task.  It pays the bounty
   at completion (not at commitment).  On the step it arrives it completes
-  rather than reconsiders.  ``R_i`` is learned as an exponential average
+  rather than reconsiders.  Literally, ``T_i`` is the same estimate for the
+  task being pursued as for the others, which undervalues it (the agent is
+  already part-way there) and makes agents switch often; the
+  ``-abandon-remaining`` variants (``simple-abandon-remaining``, ...) use
+  ``max(1, T_i - elapsed)`` for the pursued task.  ``R_i`` is learned as an exponential average
   (rate 0.1) of the observed bounty increase per step of the same task
   instance, observed whenever the agent decides from idle (not on every
   reconsideration, to keep the per-step cost down); with the default
@@ -96,27 +104,40 @@ class MethodSpec:
     gamma: float = 0.0
     exclusive: bool = False
     abandon: bool = False
+    #: abandonment only: value the task being pursued with its remaining
+    #: expected time ``max(1, T_i - elapsed)`` instead of ``T_i``
+    abandon_remaining: bool = False
     scorer: ScoreFn | None = None
+    #: Greedy's time estimate: "centre" = distance from home to the class
+    #: centre (SPEC, the original's SemiOptimalValuator); "expected" = the exact
+    #: expected distance to the task given the respawn noise.
+    greedy_time: str = "centre"
 
     def __post_init__(self) -> None:
         if self.kind not in _KINDS:
             raise ValueError(f"unknown method kind {self.kind!r}")
         if self.kind == "scored" and self.scorer is None:
             raise ValueError("a scored method needs a scorer")
+        if self.abandon_remaining and not self.abandon:
+            raise ValueError("abandon_remaining needs abandon")
         if self.abandon and (self.exclusive or self.kind != "learn"):
             raise ValueError("abandonment is defined for non-exclusive learning methods")
+        if self.greedy_time not in ("centre", "expected"):
+            raise ValueError("greedy_time must be 'centre' or 'expected'")
         if not 0.0 <= self.epsilon <= 1.0 or not 0.0 <= self.gamma <= 1.0:
             raise ValueError("epsilon and gamma must lie in [0, 1]")
 
     def engine_flags(self) -> tuple[int, int, int, int, float, float]:
-        return (_KINDS[self.kind], int(self.complex), int(self.exclusive), int(self.abandon),
+        aband = (2 if self.abandon_remaining else 1) if self.abandon else 0
+        return (_KINDS[self.kind], int(self.complex), int(self.exclusive), aband,
                 float(self.epsilon), float(self.gamma))
 
     # convenient for JSON output
     def describe(self) -> dict[str, object]:
         return {"name": self.name, "kind": self.kind, "complex": self.complex,
                 "epsilon": self.epsilon, "gamma": self.gamma, "exclusive": self.exclusive,
-                "abandon": self.abandon}
+                "abandon": self.abandon, "abandon_remaining": self.abandon_remaining,
+                "greedy_time": self.greedy_time}
 
 
 GAMMA_P = 0.001
@@ -134,13 +155,16 @@ METHODS: dict[str, MethodSpec] = {
     "exclusive": MethodSpec("Exclusive", "learn", exclusive=True),
     "auction": MethodSpec("Auction", "auction", exclusive=True),
     "greedy": MethodSpec("Greedy", "greedy", exclusive=True),
+    "greedy-expected": MethodSpec("Greedy-Expected", "greedy", exclusive=True,
+                                  greedy_time="expected"),
 }
 
 #: The methods of the document's tables (the default of ``bounty table``).
 TABLE_METHODS = ("random", "complexr", "simpler", "complexp", "simplep", "complex", "simple",
                  "auction", "exclusive", "greedy")
 #: Plus the abandonment variants.
-ALL_METHODS = TABLE_METHODS + ("simple-abandon", "complex-abandon")
+ALL_METHODS = TABLE_METHODS + ("greedy-expected", "simple-abandon", "complex-abandon",
+                                "simple-abandon-remaining", "complex-abandon-remaining")
 
 #: Hook for methods named ``prefix:rest`` (e.g. ``run:RUN_ID`` for evolved
 #: policies, to be added later): ``METHOD_RESOLVERS["run"] = fn`` where
@@ -168,10 +192,13 @@ def get_method(name: str) -> MethodSpec:
     key = raw.lower()
     if key in METHODS:
         return METHODS[key]
-    if key.endswith("-abandon"):
-        base = METHODS.get(key[: -len("-abandon")])
-        if base is not None and base.kind == "learn" and not base.exclusive:
-            return replace(base, name=base.name + "-Abandon", abandon=True)
+    for suffix, remaining, label in (("-abandon", False, "-Abandon"),
+                                     ("-abandon-remaining", True, "-AbandonRem")):
+        if key.endswith(suffix):
+            base = METHODS.get(key[: -len(suffix)])
+            if base is not None and base.kind == "learn" and not base.exclusive:
+                return replace(base, name=base.name + label, abandon=True,
+                               abandon_remaining=remaining)
     known = ", ".join(ALL_METHODS)
     raise UnknownMethod(f"unknown method {raw!r} (known: {known})")
 

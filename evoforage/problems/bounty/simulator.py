@@ -120,8 +120,6 @@ class BountyConfig:
     trap_persist: bool = False
     absences: tuple[tuple[int, int, int], ...] = ()
     home_changes: tuple[tuple[int, int, int, int], ...] = ()
-    # abandonment variant: use max(1, T - elapsed) for the task being pursued
-    abandon_remaining_time: bool = False
     # statistics
     bin_size: int = 100
     last_fraction: float = 0.1
@@ -246,8 +244,7 @@ P_BIN = 6
 P_CLIP = 7
 P_W = 8
 P_H = 9
-P_ABANDON_REMAINING = 10
-N_IP = 11
+N_IP = 10
 
 # float parameters (fp)
 Q_B0 = 0
@@ -281,7 +278,8 @@ A_NLOSS = 17
 A_POS = 18
 A_NOOPT = 19
 A_NABANDON = 20
-N_AI = 21
+A_GEXP = 21  # Greedy uses the exact expected distance (etab) instead of the centre's
+N_AI = 22
 
 # agent floats (af[:, k])
 AF_EPS = 0
@@ -403,8 +401,8 @@ def _learn_value(ai, ti, ip, fp, Tt, Ps, Pc, Rr, a, c, s):
     else:
         P = Ps[a, c]
     T = Tt[a, c]
-    if ai[a, A_ABANDON] == 1:
-        if ip[P_ABANDON_REMAINING] == 1 and ai[a, A_TASK] == c and ai[a, A_LOST] == 0:
+    if ai[a, A_ABANDON] >= 1:
+        if ai[a, A_ABANDON] == 2 and ai[a, A_TASK] == c and ai[a, A_LOST] == 0:
             T = max(1.0, T - (s - ai[a, A_DEC]))
         return (B + Rr[a, c] * T) / T * P
     return B * P / T
@@ -481,7 +479,7 @@ def _commit(ist, ip, fp, ai, af, ti, a, c, s):
     first = (s // period + 1) * period
     arr = first + (d - 1) * period
     ai[a, A_ARR] = arr
-    if ai[a, A_ABANDON] == 1:
+    if ai[a, A_ABANDON] >= 1:
         ai[a, A_NEXT] = s + 1
     else:
         ai[a, A_NEXT] = arr
@@ -522,7 +520,7 @@ def _respawn_location(ip, fp, ti, c, rng):
 def _complete(ist, fst, ip, fp, ai, af, ti, Tt, Ps, Pc, a, s, pos, rng):
     c = ai[a, A_TASK]
     N = ai.shape[0]
-    if ai[a, A_ABANDON] == 1:
+    if ai[a, A_ABANDON] >= 1:
         paid = _bounty(ti, fp, c, s)
     else:
         paid = af[a, AF_COMMITB]
@@ -628,8 +626,20 @@ def _pick_auction(ai, ti, fp, Tt, Ps, work, a, s):
         work[N + bc] = 1
 
 
+@_tiny
+def _expected_abs(etab, a):
+    """E|a + round(sigma Z)| from the table (index a + L, clamped)."""
+    L = (etab.shape[0] - 1) // 2
+    k = a + L
+    if k < 0:
+        return -a  # far outside the table the noise no longer matters
+    if k >= etab.shape[0]:
+        return a
+    return etab[k]
+
+
 @_inl
-def _choose(ai, af, ti, ip, fp, Tt, Ps, Pc, Rr, work, a, s, rng, ist):
+def _choose(ai, af, ti, ip, fp, Tt, Ps, Pc, Rr, work, etab, a, s, rng, ist):
     kind = ai[a, A_KIND]
     if kind == K_RANDOM:
         return _pick_random(ai, ti, a, False, rng)
@@ -650,7 +660,10 @@ def _choose(ai, af, ti, ip, fp, Tt, Ps, Pc, Rr, work, a, s, rng, ist):
         for c in range(C):
             if not _available(ai, ti, a, c):
                 continue
-            d = abs(ti[c, T_CX] - hx) + abs(ti[c, T_CY] - hy)
+            if ai[a, A_GEXP] == 1:
+                d = _expected_abs(etab, ti[c, T_CX] - hx) + _expected_abs(etab, ti[c, T_CY] - hy)
+            else:
+                d = abs(ti[c, T_CX] - hx) + abs(ti[c, T_CY] - hy)
             if d < 1:
                 d = 1
             v = _bounty(ti, fp, c, s) / d
@@ -721,14 +734,14 @@ def _agent_pos(ai, ti, ip, a, s):
 
 
 @_inl
-def _turn(ist, fst, ip, fp, ai, af, ti, Tt, Ps, Pc, Rr, Rb, Rs, Ri, feat, cand, work, a, s, pos, rng):
+def _turn(ist, fst, ip, fp, ai, af, ti, Tt, Ps, Pc, Rr, Rb, Rs, Ri, feat, cand, work, etab, a, s, pos, rng):
     """One agent's turn.  Returns 1 when a scored decision is needed."""
     c = ai[a, A_TASK]
     if c < 0:
         if ai[a, A_NEXT] > s:
             return 0
         kind = ai[a, A_KIND]
-        if ai[a, A_ABANDON] == 1 or kind == K_SCORED:
+        if ai[a, A_ABANDON] >= 1 or kind == K_SCORED:
             _observe_rates(ti, fp, Rr, Rb, Rs, Ri, a, s)
         if kind == K_SCORED:
             eps = af[a, AF_EPS]
@@ -746,7 +759,7 @@ def _turn(ist, fst, ip, fp, ai, af, ti, Tt, Ps, Pc, Rr, Rb, Rs, Ri, feat, cand, 
                 return 0
             ist[I_NCAND] = n
             return 1
-        ch = _choose(ai, af, ti, ip, fp, Tt, Ps, Pc, Rr, work, a, s, rng, ist)
+        ch = _choose(ai, af, ti, ip, fp, Tt, Ps, Pc, Rr, work, etab, a, s, rng, ist)
         if ch < 0:
             ai[a, A_NOOPT] = 1
         else:
@@ -766,7 +779,7 @@ def _turn(ist, fst, ip, fp, ai, af, ti, Tt, Ps, Pc, Rr, Rb, Rs, Ri, feat, cand, 
     if ai[a, A_ARR] == s:
         _complete(ist, fst, ip, fp, ai, af, ti, Tt, Ps, Pc, a, s, pos, rng)
         return 0
-    if ai[a, A_ABANDON] == 1:
+    if ai[a, A_ABANDON] >= 1:
         ai[a, A_NEXT] = s + 1
         vcur = _learn_value(ai, ti, ip, fp, Tt, Ps, Pc, Rr, a, c, s)
         C = ti.shape[0]
@@ -826,11 +839,12 @@ def _apply_event(ist, ai, ti, sched, probe_a, probe_t, ip, fp, k, s):
             probe_t[p, c, 1] = ti[c, T_X]
             probe_t[p, c, 2] = ti[c, T_Y]
             probe_t[p, c, 3] = _bounty(ti, fp, c, s)
+            probe_t[p, c, 4] = ti[c, T_TRAP]
 
 
 @_jit
 def _run(ist, fst, ip, fp, ai, af, ti, Tt, Ps, Pc, Rr, Rb, Rs, Ri, sched, bins, feat, cand, perm,
-         work, probe_a, probe_t, rng):
+         work, etab, probe_a, probe_t, rng):
     """Advance the world until the horizon (returns 0) or until a scored agent
     must decide (returns 1; features are in feat[:, :ist[I_NCAND]], classes in
     cand).  Call again with ist[I_CHOICE] set to resume."""
@@ -913,7 +927,7 @@ def _run(ist, fst, ip, fp, ai, af, ti, Tt, Ps, Pc, Rr, Rb, Rs, Ri, sched, bins, 
             if ai[a, A_NEXT] > s:
                 ist[I_POS] += 1
                 continue
-            if _turn(ist, fst, ip, fp, ai, af, ti, Tt, Ps, Pc, Rr, Rb, Rs, Ri, feat, cand, work, a, s, pos, rng) == 1:
+            if _turn(ist, fst, ip, fp, ai, af, ti, Tt, Ps, Pc, Rr, Rb, Rs, Ri, feat, cand, work, etab, a, s, pos, rng) == 1:
                 ist[I_PENDING] = a
                 return 1
             ist[I_POS] += 1
@@ -929,7 +943,14 @@ def _run(ist, fst, ip, fp, ai, af, ti, Tt, Ps, Pc, Rr, Rb, Rs, Ri, sched, bins, 
 @dataclass
 class RunResult:
     """Outcome of one run.  ``series`` is the mean total bounty per bin of
-    ``bin_size`` steps (the last bin may be shorter)."""
+    ``bin_size`` steps (the last bin may be shorter).  ``T``, ``P`` (N x C),
+    ``Pc`` (N x C x N) and ``R`` are the agents' final tables.
+
+    ``probes`` (when ``probe_steps`` were given): ``"agents"[k, a]`` =
+    (present, home x, home y, x, y, task or -1, wins, losses) and
+    ``"tasks"[k, c]`` = (present, x, y, bounty, trapped agent or -1) at the
+    start of step ``probe_steps[k]`` (after respawns and schedule changes,
+    before anyone acts)."""
 
     method: str
     experiment: str
@@ -989,6 +1010,23 @@ def _schedule(cfg: BountyConfig) -> np.ndarray:
     return np.asarray(rows, dtype=np.int64)
 
 
+def expected_abs_table(sigma: float, reach: int) -> np.ndarray:
+    """``E|a + floor(sigma Z + 0.5)|`` for ``a`` in ``[-reach, reach]`` (Z standard
+    normal): the expected distance along one axis from a home to a task of a
+    class whose centre is ``a`` cells away, given the respawn noise."""
+    a = np.arange(-reach, reach + 1, dtype=np.float64)
+    if sigma <= 0:
+        return np.abs(a)
+    from math import erf, sqrt
+
+    kmax = int(np.ceil(9 * sigma)) + 1
+    k = np.arange(-kmax, kmax + 1, dtype=np.float64)
+    cdf = np.array([0.5 * (1 + erf(x / (sigma * sqrt(2)))) for x in np.append(k - 0.5, k[-1] + 0.5)])
+    p = np.diff(cdf)
+    p /= p.sum()
+    return np.abs(a[:, None] + k[None, :]) @ p
+
+
 def _round_half_up(x: np.ndarray) -> np.ndarray:
     return np.floor(x + 0.5).astype(np.int64)
 
@@ -1041,7 +1079,6 @@ class _Engine:
         self.ip[P_CLIP] = int(cfg.clip_to_grid)
         self.ip[P_W] = cfg.width
         self.ip[P_H] = cfg.height
-        self.ip[P_ABANDON_REMAINING] = int(cfg.abandon_remaining_time)
         self.fp = np.zeros(N_FP, np.float64)
         self.fp[Q_B0] = cfg.bounty_start
         self.fp[Q_RATE] = cfg.bounty_rate
@@ -1062,6 +1099,7 @@ class _Engine:
         ai[:, A_HX] = homes[:, 0]
         ai[:, A_HY] = homes[:, 1]
         kind, cplx, excl, aband, eps, gamma = method.engine_flags()
+        gexp = int(getattr(method, "greedy_time", "centre") == "expected")
         for a, role in enumerate(cfg.roles()):
             if role == "random-free":
                 ai[a, A_KIND] = K_RANDOM_FREE
@@ -1071,6 +1109,7 @@ class _Engine:
                 ai[a, A_COMPLEX] = cplx
                 ai[a, A_EXCL] = excl
                 ai[a, A_ABANDON] = aband
+                ai[a, A_GEXP] = gexp
                 af[a, AF_EPS] = eps
                 af[a, AF_GAMMA] = gamma
         self.ai, self.af = ai, af
@@ -1099,9 +1138,10 @@ class _Engine:
         self.cand = np.zeros(C, np.int64)
         self.perm = np.zeros(N, np.int64)
         self.work = np.zeros(N + C, np.int64)
+        self.etab = expected_abs_table(cfg.spawn_sigma, cfg.width + cfg.height)
         n_probe = max(1, len(cfg.probe_steps))
         self.probe_a = np.zeros((n_probe, N, 8), np.int64)
-        self.probe_t = np.zeros((n_probe, C, 4), np.float64)
+        self.probe_t = np.zeros((n_probe, C, 5), np.float64)
         # views of the feature buffer, one dict per candidate count
         self._views = [
             {name: self.feat[k, :n] for k, name in enumerate(FEATURES)} for n in range(C + 1)
@@ -1110,7 +1150,7 @@ class _Engine:
     def _call(self) -> int:
         return _run(self.ist, self.fst, self.ip, self.fp, self.ai, self.af, self.ti, self.Tt, self.Ps,
                     self.Pc, self.Rr, self.Rb, self.Rs, self.Ri, self.sched, self.bins, self.feat,
-                    self.cand, self.perm, self.work, self.probe_a, self.probe_t, self.rng)
+                    self.cand, self.perm, self.work, self.etab, self.probe_a, self.probe_t, self.rng)
 
     def run(self) -> None:
         status = self._call()

@@ -137,9 +137,15 @@ def load_task(spec: str, **overrides) -> TaskConfig:
         data = dict(data)
         data.setdefault("name", Path(spec).stem)
     task = validate(TaskConfig, data, loaded)
-    if overrides:
-        task = task.model_copy(update={k: v for k, v in overrides.items() if v is not None})
-    return task
+    return with_overrides(task, **overrides)
+
+
+def with_overrides(task: TaskConfig, **overrides) -> TaskConfig:
+    """The task with some fields replaced (``None`` leaves a field alone), validated again."""
+    update = {k: v for k, v in overrides.items() if v is not None}
+    if not update:
+        return task
+    return validate(TaskConfig, {**task.model_dump(), **update})
 
 
 class Morphology(BaseModel):

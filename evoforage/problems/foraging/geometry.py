@@ -186,8 +186,27 @@ def sense_cones(robot_pos, robot_angle, robot_radius, mount_bearing, mount_half_
         local[k, 0], local[k, 1] = math.cos(b), math.sin(b)
         local[k, 2], local[k, 3] = math.cos(b + half), math.sin(b + half)
         local[k, 4], local[k, 5] = math.cos(b - half), math.sin(b - half)
+    max_range = 0.0
+    for k in range(k_mounts):
+        max_range = max(max_range, mount_range[k])
+    near_robots = np.empty(n, dtype=np.int64)
+    near_boxes = np.empty(m, dtype=np.int64)
     for i in range(n):
         ch, sh = math.cos(robot_angle[i]), math.sin(robot_angle[i])
+        # objects any of this robot's mounts could reach, found once for all its mounts
+        px, py = robot_pos[i, 0], robot_pos[i, 1]
+        reach = max_range + robot_radius
+        n_near = 0
+        for j in range(n):
+            if j != i and (robot_pos[j, 0] - px) ** 2 + (robot_pos[j, 1] - py) ** 2 \
+                    <= (reach + robot_radius) ** 2:
+                near_robots[n_near] = j
+                n_near += 1
+        m_near = 0
+        for b in range(m):
+            if (box_cx[b] - px) ** 2 + (box_cy[b] - py) ** 2 <= (reach + box_rad[b]) ** 2:
+                near_boxes[m_near] = b
+                m_near += 1
         for k in range(k_mounts):
             dir_x = ch * local[k, 0] - sh * local[k, 1]
             dir_y = sh * local[k, 0] + ch * local[k, 1]
@@ -200,9 +219,8 @@ def sense_cones(robot_pos, robot_angle, robot_radius, mount_bearing, mount_half_
             oy = robot_pos[i, 1] + robot_radius * dir_y
             best = mount_range[k]
             kind = KIND_NONE
-            for j in range(n):
-                if j == i:
-                    continue
+            for jj in range(n_near):
+                j = near_robots[jj]
                 cx, cy = robot_pos[j, 0], robot_pos[j, 1]
                 if math.sqrt((cx - ox) ** 2 + (cy - oy) ** 2) - robot_radius > best:
                     continue
@@ -210,7 +228,8 @@ def sense_cones(robot_pos, robot_angle, robot_radius, mount_bearing, mount_half_
                                  cx, cy, robot_radius)
                 if d <= best:
                     best, kind = d, KIND_ROBOT
-            for b in range(m):
+            for bb in range(m_near):
+                b = near_boxes[bb]
                 if math.sqrt((box_cx[b] - ox) ** 2 + (box_cy[b] - oy) ** 2) - box_rad[b] > best:
                     continue
                 if _circle_misses_cone(ox, oy, dir_x, dir_y, cos_half, lx, ly, rx_, ry_,
@@ -295,8 +314,10 @@ def target_readings(robot_pos, axis, line, below, radius, threshold, out):
 
 
 @njit(cache=True)
-def resources_inside(corners, axis, line, below, out):
-    """out[b] = every corner of resource b is inside the target area."""
+def resources_inside(corners, axis, line, below, previous, out):
+    """out[b] = every corner of resource b is inside the target area; returns whether any
+    resource changed state since ``previous``."""
+    changed = False
     for b in range(corners.shape[0]):
         inside = True
         for k in range(4):
@@ -304,3 +325,5 @@ def resources_inside(corners, axis, line, below, out):
             if (line - coord if below else coord - line) < 0.0:
                 inside = False
         out[b] = inside
+        changed |= inside != previous[b]
+    return changed

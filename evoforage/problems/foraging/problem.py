@@ -24,7 +24,7 @@ from evoforage.config import ConfigError, LoadedYaml, load_yaml, validate
 from evoforage.engine.algorithm import GPParams
 from evoforage.engine.rng import evaluation_seed
 from evoforage.problems.foraging.config import (
-    TaskConfig, load_morphology, load_task, morphology_from_text,
+    TaskConfig, load_morphology, load_task, morphology_from_text, with_overrides,
 )
 from primitives.foraging import build_pset
 
@@ -144,9 +144,7 @@ def resolve_experiment(experiment_file: str | None = None, *, morphology: str | 
         task_cfg = load_task(task_spec)
     step_override = steps or file_data.steps or base["steps"]
     robot_override = robots or file_data.robots or base["robots"]
-    task_cfg = task_cfg.model_copy(update={k: v for k, v in
-                                           (("steps", step_override), ("robots", robot_override))
-                                           if v is not None})
+    task_cfg = with_overrides(task_cfg, steps=step_override, robots=robot_override)
     gp = _merge(base["gp"], file_data.gp)
     gp = _merge(gp, {k: v for k, v in (("population", population), ("generations", generations))
                      if v is not None})

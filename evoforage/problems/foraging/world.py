@@ -173,12 +173,16 @@ class ForagingWorld:
         w, h = self.task.arena_size
         space = pymunk.Space()
         space.iterations = p.iterations
+        space.collision_slop = 0.002  # metres: pymunk's default 0.1 suits pixels, not metres
         self.space = space
         self.touching: set[tuple[int, int]] = set()  # (robot, resource) pickup contacts
 
-        walls = [((0, 0), (w, 0)), ((w, 0), (w, h)), ((w, h), (0, h)), ((0, h), (0, 0))]
+        # wall segments of radius 0.05 m whose inner faces lie on the arena's edges
+        t = 0.05
+        walls = [((-t, -t), (w + t, -t)), ((w + t, -t), (w + t, h + t)),
+                 ((w + t, h + t), (-t, h + t)), ((-t, h + t), (-t, -t))]
         for a, b in walls:
-            seg = pymunk.Segment(space.static_body, a, b, 0.05)
+            seg = pymunk.Segment(space.static_body, a, b, t)
             seg.friction, seg.elasticity = 0.5, 0.5
             seg.collision_type = self.COLLISION_WALL
             space.add(seg)
@@ -346,9 +350,8 @@ class ForagingWorld:
 
     def _update_collection(self) -> None:
         inside = self._inside
-        resources_inside(self.box_corners, self.target_axis, self.target_line,
-                         self.target_below, inside)
-        if not np.array_equal(inside, self.collected_mask):
+        if resources_inside(self.box_corners, self.target_axis, self.target_line,
+                            self.target_below, self.collected_mask, inside):
             for res in np.flatnonzero(inside != self.collected_mask):
                 res = int(res)
                 if inside[res]:

@@ -43,7 +43,9 @@ from dataclasses import dataclass
 from typing import TYPE_CHECKING, ClassVar
 
 import numpy as np
-from pydantic import BaseModel, ConfigDict, Field
+import keyword
+
+from pydantic import BaseModel, ConfigDict, Field, field_validator
 
 if TYPE_CHECKING:  # pragma: no cover
     from evoforage.problems.foraging.world import ForagingWorld, WorldState
@@ -60,6 +62,19 @@ class SensorConfig(BaseModel):
     model_config = ConfigDict(extra="forbid", frozen=True)
     type: str
     name: str | None = Field(default=None, description="GP variable name; derived if omitted")
+
+    @field_validator("name")
+    @classmethod
+    def _usable_name(cls, v):
+        from primitives.foraging import RESERVED_NAMES
+
+        if v is None:
+            return v
+        if not v.isidentifier() or keyword.iskeyword(v):
+            raise ValueError(f"{v!r} is not a usable GP variable name (letters, digits, _)")
+        if v in RESERVED_NAMES:
+            raise ValueError(f"{v!r} is the name of a primitive; choose another")
+        return v
 
 
 class ConeSensorConfig(SensorConfig):
@@ -111,7 +126,8 @@ class Sensor:
                 names.append(cfg.name)
             else:
                 bearing = getattr(cfg, "bearing", None)
-                suffix = "" if bearing is None else f"{bearing:g}"
+                # identifier-safe: 22.5 degrees gives U22_5
+                suffix = "" if bearing is None else f"{bearing:g}".replace(".", "_")
                 names.append(f"{self.prefix}{suffix}")
         return names
 

@@ -1,0 +1,222 @@
+"""``evoforage bounty ...`` subcommands.
+
+Wire into the main parser with::
+
+    from evoforage.problems.bounty.cli import register
+    register(subparsers)          # adds "bounty" with "run" and "table"
+    args = parser.parse_args(); sys.exit(args.func(args))
+
+Each handler is ``(args) -> int``; bad input prints one line on stderr and
+returns 2.  Heavy imports (numba, scipy, matplotlib) happen inside the
+handlers, so registering costs nothing.
+
+Evolved policies: a method named ``run:RUN_ID`` is looked up through
+:data:`evoforage.problems.bounty.methods.METHOD_RESOLVERS` (``"run"`` key,
+not registered yet); until a resolver is registered such names are
+rejected like any unknown method.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import sys
+import time
+from typing import Any
+
+EXPERIMENT_NAMES = ("static", "dynamic-agents", "dynamic-tasks", "unreliable", "traps")
+
+
+class _BadInput(Exception):
+    pass
+
+
+def _int_option(value: Any, flag: str) -> int:
+    """Integer options are parsed here rather than by argparse so that every
+    bad input takes the same path: one line on stderr, exit code 2."""
+    if isinstance(value, int):
+        return value
+    try:
+        return int(str(value).strip())
+    except ValueError:
+        raise _BadInput(f"{flag} must be an integer (got {value!r})") from None
+
+
+def register(subparsers: Any) -> argparse.ArgumentParser:
+    """Add the ``bounty`` subcommand (with ``run`` and ``table``)."""
+    p = subparsers.add_parser(
+        "bounty", help="bounty-hunting task allocation (SPEC B)",
+        description="Bounty-hunting task-allocation simulator (SPEC section B).")
+    sub = p.add_subparsers(dest="bounty_command", metavar="{run,table}")
+    p.set_defaults(func=_no_subcommand, _bounty_parser=p)
+
+    r = sub.add_parser("run", help="run one method in one experiment over seeds")
+    r.add_argument("--method", default=None,
+                   help="random, simple, complex, simpler, complexr, simplep, complexp, exclusive, "
+                        "auction, greedy, greedy-expected, simple-abandon, complex-abandon, "
+                        "<method>-abandon-remaining (case-insensitive)")
+    r.add_argument("--experiment", default="static",
+                   help="static, dynamic-agents, dynamic-tasks, unreliable, traps")
+    r.add_argument("--steps", default=200_000)
+    r.add_argument("--seeds", default=1, help="number of seeds")
+    r.add_argument("--seed", default=0, help="first seed")
+    r.add_argument("--workers", default=1)
+    r.add_argument("--original", action="store_true",
+                   help="original simulator's variants where it differs from the document")
+    r.add_argument("--json", action="store_true", help="print one JSON object")
+    r.set_defaults(func=cmd_run)
+
+    t = sub.add_parser("table", help="document-style tables (and plots) over seeds")
+    t.add_argument("--experiments", default=",".join(EXPERIMENT_NAMES[:4]),
+                   help="comma-separated (default: the document's four)")
+    t.add_argument("--methods", default=None,
+                   help="comma-separated (default: each document table's methods)")
+    t.add_argument("--steps", default=200_000)
+    t.add_argument("--seeds", default=25)
+    t.add_argument("--seed", default=0, help="first seed")
+    t.add_argument("--workers", default=None,
+                   help="processes (default: os.cpu_count())")
+    t.add_argument("--original", action="store_true",
+                   help="original simulator's variants where it differs from the document")
+    t.add_argument("--json", action="store_true", help="print one JSON object")
+    t.add_argument("--plot", default=None, metavar="PNG",
+                   help="total bounty over time, one panel per experiment")
+    t.set_defaults(func=cmd_table)
+    return p
+
+
+def _no_subcommand(args: argparse.Namespace) -> int:
+    args._bounty_parser.print_usage(sys.stderr)
+    print("evoforage bounty: choose a subcommand: run or table", file=sys.stderr)
+    return 2
+
+
+def _fail(msg: str) -> int:
+    print(f"evoforage bounty: error: {msg}", file=sys.stderr)
+    return 2
+
+
+def _check_common(args: argparse.Namespace) -> None:
+    args.steps = _int_option(args.steps, "--steps")
+    args.seeds = _int_option(args.seeds, "--seeds")
+    args.seed = _int_option(args.seed, "--seed")
+    if args.workers is not None:
+        args.workers = _int_option(args.workers, "--workers")
+    if args.steps <= 0:
+        raise _BadInput(f"--steps must be positive (got {args.steps})")
+    if args.seeds <= 0:
+        raise _BadInput(f"--seeds must be positive (got {args.seeds})")
+    if args.seed < 0:
+        raise _BadInput(f"--seed must be non-negative (got {args.seed})")
+    if args.workers is not None and args.workers <= 0:
+        raise _BadInput(f"--workers must be positive (got {args.workers})")
+
+
+def _experiment(name: str) -> str:
+    key = name.strip().lower()
+    if key not in EXPERIMENT_NAMES:
+        raise _BadInput(f"unknown experiment {name!r} (known: {', '.join(EXPERIMENT_NAMES)})")
+    return key
+
+
+def _method(name: str) -> str:
+    from .methods import UnknownMethod, get_method
+
+    try:
+        get_method(name)
+    except UnknownMethod as exc:
+        raise _BadInput(str(exc)) from None
+    return name.strip()
+
+
+def _split(text: str) -> list[str]:
+    return [x for x in (p.strip() for p in text.split(",")) if x]
+
+
+def cmd_run(args: argparse.Namespace) -> int:
+    """``evoforage bounty run``."""
+    try:
+        _check_common(args)
+        experiment = _experiment(args.experiment)
+        if not args.method:
+            raise _BadInput("--method is required")
+        method = _method(args.method)
+    except _BadInput as exc:
+        return _fail(str(exc))
+    from .stats import evaluate
+
+    options = {"original": True} if args.original else {}
+    t0 = time.perf_counter()
+    res = evaluate([method], [experiment], steps=args.steps, seeds=args.seeds,
+                   base_seed=args.seed, workers=args.workers, options=options)
+    st = res[experiment][0]
+    wall = time.perf_counter() - t0
+    out = st.to_dict(with_runs=True)
+    out["method_key"] = method
+    out["original"] = bool(args.original)
+    out["wall_seconds"] = wall
+    if args.json:
+        print(json.dumps(out))
+    else:
+        print(f"{st.method} in {experiment}: {args.steps} steps x {args.seeds} seed(s) "
+              f"from seed {args.seed}")
+        print(f"  last10_total_bounty  {st.last10_total_bounty:10.2f}  (std {st.std:.2f})")
+        print(f"  mean_total_bounty    {st.mean_total_bounty:10.2f}")
+        print(f"  final_total_bounty   {st.final_total_bounty:10.2f}")
+        print(f"  wall time            {wall:10.2f} s")
+    return 0
+
+
+def cmd_table(args: argparse.Namespace) -> int:
+    """``evoforage bounty table``."""
+    try:
+        _check_common(args)
+        experiments = [_experiment(e) for e in _split(args.experiments)]
+        if not experiments:
+            raise _BadInput("no experiments given")
+        methods = [_method(m) for m in _split(args.methods)] if args.methods else None
+        if methods is not None and not methods:
+            raise _BadInput("no methods given")
+    except _BadInput as exc:
+        return _fail(str(exc))
+    from . import stats as st
+
+    workers = args.workers if args.workers is not None else (os.cpu_count() or 1)
+    options = {"original": True} if args.original else {}
+    t0 = time.perf_counter()
+    if methods is None:
+        # each experiment with its document table's methods
+        results: dict[str, list[st.MethodStats]] = {}
+        all_methods = st.document_methods(experiments)
+        full = st.evaluate(all_methods, experiments, steps=args.steps, seeds=args.seeds,
+                           base_seed=args.seed, workers=workers, options=options)
+        for e in experiments:
+            keep = {m.lower() for m in st.DOCUMENT_METHODS.get(e, all_methods)}
+            results[e] = [s for s in full[e] if s.key.lower() in keep]
+    else:
+        results = st.evaluate(methods, experiments, steps=args.steps, seeds=args.seeds,
+                              base_seed=args.seed, workers=workers, options=options)
+    wall = time.perf_counter() - t0
+    if args.plot:
+        try:
+            st.plot(results, args.plot)
+        except OSError as exc:
+            return _fail(f"cannot write plot {args.plot!r}: {exc}")
+    if args.json:
+        print(json.dumps({
+            "steps": args.steps, "seeds": args.seeds, "first_seed": args.seed,
+            "workers": workers, "original": bool(args.original), "test": st.TEST_NAME,
+            "wall_seconds": wall, "plot": args.plot,
+            "tables": [st.table_rows(results[e]) for e in experiments],
+        }))
+    else:
+        for e in experiments:
+            print(st.format_table(results[e]))
+            print()
+        print(f"wall time {wall:.1f} s with {workers} worker(s)"
+              + (f"; plot written to {args.plot}" if args.plot else ""))
+    return 0
+
+
+__all__ = ["cmd_run", "cmd_table", "register"]

@@ -1,0 +1,341 @@
+"""Statistics over seeds, the document-style tables and the bounty plots.
+
+Per (method, experiment) over ``seeds`` runs:
+
+* ``mean_total_bounty`` — time average of the total bounty over the whole
+  run, averaged over seeds;
+* ``last10_total_bounty`` — mean over the last 10 % of the steps, averaged
+  over seeds (the statistic the document's tables match);
+* ``final_total_bounty`` — the total bounty at the last step, averaged;
+* ``std`` — sample standard deviation (ddof = 1; 0 for one seed) across
+  seeds of the per-seed last-10 % means.
+
+Tables: per experiment the methods sorted by ``last10`` mean (lower is
+better) with equivalence classes from pairwise two-sided Mann–Whitney U
+tests on the per-seed last-10 % means, Holm–Bonferroni corrected over all
+pairs of the experiment at family-wise α = 0.05.  An equivalence class is a
+maximal run of consecutive methods (in sorted order) no two of which differ
+significantly, as in the document's tables.
+
+Seeds: seed ``k`` of a table is ``base_seed + k``; the same seed gives the
+same task layout under every method (common random numbers).
+"""
+
+from __future__ import annotations
+
+import os
+import time
+from concurrent.futures import ProcessPoolExecutor
+from dataclasses import dataclass
+from typing import Any, Iterable, Sequence
+
+import numpy as np
+
+from .experiments import EXPERIMENTS, make_experiment
+from .methods import TABLE_METHODS, MethodSpec, get_method
+
+ALPHA = 0.05
+TEST_NAME = "two-sided Mann-Whitney U, Holm-Bonferroni corrected, alpha=0.05"
+
+#: Document Tables 1–4 (last column "Mean", at time 200 000).
+DOCUMENT_TABLES: dict[str, dict[str, float]] = {
+    "static": {
+        "Random": 6139.72, "ComplexR": 3739.18, "SimpleR": 3641.62, "ComplexP": 3476.67,
+        "SimpleP": 3475.81, "Complex": 3434.75, "Simple": 3408.04, "Auction": 3407.77,
+        "Exclusive": 3403.4, "Greedy": 3372.64,
+    },
+    "dynamic-agents": {
+        "Random": 11255.4, "ComplexR": 6904.13, "SimpleR": 6808.35, "SimpleP": 6572.01,
+        "ComplexP": 6495.58, "Simple": 6437.8, "Exclusive": 6412.1, "Complex": 6383.45,
+        "Auction": 6326.7, "Greedy": 6289.88,
+    },
+    "dynamic-tasks": {
+        "Random": 6035.74, "Complex": 4150.56, "Simple": 4086.08, "ComplexR": 3934.94,
+        "SimpleR": 3928.61, "Auction": 3591.57, "SimpleP": 3578.96, "Exclusive": 3529.17,
+        "ComplexP": 3509.76, "Greedy": 3394.73,
+    },
+    "unreliable": {"Exclusive": 7652.40, "Auction": 7334.31, "ComplexP": 5625.17},
+}
+#: Methods of each document table (the default for ``bounty table``).
+DOCUMENT_METHODS: dict[str, tuple[str, ...]] = {
+    "static": TABLE_METHODS,
+    "dynamic-agents": TABLE_METHODS,
+    "dynamic-tasks": TABLE_METHODS,
+    "unreliable": ("exclusive", "auction", "complexp"),
+    "traps": TABLE_METHODS,
+}
+
+
+@dataclass
+class MethodStats:
+    """Aggregate of one method in one experiment."""
+
+    method: str  # display name, e.g. "ComplexP"
+    key: str  # name as given, e.g. "complexp"
+    experiment: str
+    steps: int
+    seeds: list[int]
+    mean_runs: np.ndarray  # per-seed time averages
+    last10_runs: np.ndarray  # per-seed last-10 % means
+    final_runs: np.ndarray
+    series: np.ndarray  # mean over seeds of the binned series
+    bin_size: int
+    seconds: float = 0.0  # compute time summed over runs
+
+    @property
+    def mean_total_bounty(self) -> float:
+        return float(np.mean(self.mean_runs))
+
+    @property
+    def last10_total_bounty(self) -> float:
+        return float(np.mean(self.last10_runs))
+
+    @property
+    def final_total_bounty(self) -> float:
+        return float(np.mean(self.final_runs))
+
+    @property
+    def std(self) -> float:
+        if len(self.last10_runs) < 2:
+            return 0.0
+        return float(np.std(self.last10_runs, ddof=1))
+
+    def to_dict(self, with_runs: bool = False) -> dict[str, Any]:
+        out: dict[str, Any] = {
+            "method": self.method,
+            "experiment": self.experiment,
+            "steps": self.steps,
+            "seeds": len(self.seeds),
+            "first_seed": self.seeds[0] if self.seeds else None,
+            "mean_total_bounty": self.mean_total_bounty,
+            "last10_total_bounty": self.last10_total_bounty,
+            "final_total_bounty": self.final_total_bounty,
+            "std": self.std,
+        }
+        if with_runs:
+            out["last10_runs"] = [float(x) for x in self.last10_runs]
+        return out
+
+
+# ---------------------------------------------------------------------------
+# running
+# ---------------------------------------------------------------------------
+
+
+def _run_job(job: tuple[str, str, int, tuple[int, ...], dict[str, Any]]) -> dict[str, Any]:
+    """Worker: one method x experiment over some seeds (module level so that
+    process pools can pickle it).  Returns plain arrays."""
+    from .simulator import simulate
+
+    method, experiment, steps, seeds, options = job
+    spec = get_method(method)
+    cfg = make_experiment(experiment, steps, **options)
+    means, lasts, finals, series = [], [], [], []
+    t0 = time.perf_counter()
+    for s in seeds:
+        r = simulate(cfg, spec, s, experiment)
+        means.append(r.mean_total_bounty)
+        lasts.append(r.last10_total_bounty)
+        finals.append(r.final_total_bounty)
+        series.append(r.series)
+    return {
+        "method": method, "experiment": experiment, "seeds": list(seeds),
+        "mean": means, "last10": lasts, "final": finals,
+        "series_sum": np.sum(series, axis=0), "bin_size": cfg.bin_size,
+        "seconds": time.perf_counter() - t0,
+    }
+
+
+def _merge(parts: list[dict[str, Any]], spec: MethodSpec, steps: int) -> MethodStats:
+    parts = sorted(parts, key=lambda p: p["seeds"][0])
+    seeds = [s for p in parts for s in p["seeds"]]
+    n = len(seeds)
+    return MethodStats(
+        method=spec.name, key=parts[0]["method"], experiment=parts[0]["experiment"], steps=steps,
+        seeds=seeds,
+        mean_runs=np.asarray([x for p in parts for x in p["mean"]]),
+        last10_runs=np.asarray([x for p in parts for x in p["last10"]]),
+        final_runs=np.asarray([x for p in parts for x in p["final"]]),
+        series=np.sum([p["series_sum"] for p in parts], axis=0) / n,
+        bin_size=parts[0]["bin_size"],
+        seconds=float(sum(p["seconds"] for p in parts)),
+    )
+
+
+def evaluate(methods: Sequence[str], experiments: Sequence[str], *, steps: int = 200_000,
+             seeds: int = 25, base_seed: int = 0, workers: int | None = None,
+             chunk: int | None = None, options: dict[str, Any] | None = None
+             ) -> dict[str, list[MethodStats]]:
+    """Run every method in every experiment over ``seeds`` seeds.
+
+    Jobs (method x experiment x chunk of seeds) go to a process pool of
+    ``workers`` processes (default ``os.cpu_count()``; 1 runs in-process).
+    Returns ``{experiment: [MethodStats, ...]}`` in the order given.
+    """
+    options = dict(options or {})
+    specs = {m: get_method(m) for m in methods}
+    for e in experiments:
+        make_experiment(e, steps, **options)  # validate early
+    if workers is None:
+        workers = os.cpu_count() or 1
+    workers = max(1, int(workers))
+    seed_list = [base_seed + k for k in range(seeds)]
+    if chunk is None:
+        # split the seeds so that there are at least ~4 jobs per worker
+        pairs = max(1, len(methods) * len(experiments))
+        pieces = max(1, -(-4 * workers // pairs))
+        chunk = max(1, -(-seeds // pieces))
+    jobs = []
+    for e in experiments:
+        for m in methods:
+            for k in range(0, seeds, chunk):
+                jobs.append((m, e, steps, tuple(seed_list[k:k + chunk]), options))
+    if workers == 1 or len(jobs) == 1:
+        results = [_run_job(j) for j in jobs]
+    else:
+        from .simulator import warmup
+
+        warmup()  # compile / load once in the parent; forked workers inherit it
+        with ProcessPoolExecutor(max_workers=workers) as pool:
+            results = list(pool.map(_run_job, jobs))
+    grouped: dict[tuple[str, str], list[dict[str, Any]]] = {}
+    for r in results:
+        grouped.setdefault((r["experiment"], r["method"]), []).append(r)
+    return {e: [_merge(grouped[(e, m)], specs[m], steps) for m in methods] for e in experiments}
+
+
+# ---------------------------------------------------------------------------
+# tests and tables
+# ---------------------------------------------------------------------------
+
+
+def _pvalue(x: np.ndarray, y: np.ndarray) -> float:
+    from scipy.stats import mannwhitneyu
+
+    if len(x) < 2 or len(y) < 2:
+        return 1.0
+    if np.all(x == x[0]) and np.all(y == y[0]) and x[0] == y[0]:
+        return 1.0
+    return float(mannwhitneyu(x, y, alternative="two-sided").pvalue)
+
+
+def holm(pvalues: dict[Any, float], alpha: float = ALPHA) -> dict[Any, bool]:
+    """Holm–Bonferroni: which hypotheses are rejected (significant)."""
+    items = sorted(pvalues.items(), key=lambda kv: kv[1])
+    m = len(items)
+    out = {k: False for k in pvalues}
+    for i, (k, p) in enumerate(items):
+        if p <= alpha / (m - i):
+            out[k] = True
+        else:
+            break
+    return out
+
+
+def equivalence_classes(stats: Sequence[MethodStats], alpha: float = ALPHA
+                        ) -> tuple[list[MethodStats], list[list[int]], dict[tuple[int, int], float]]:
+    """Sort by last-10 % mean; return (sorted stats, classes as lists of
+    indices into the sorted list, raw p-values by index pair)."""
+    order = sorted(stats, key=lambda s: s.last10_total_bounty)
+    n = len(order)
+    pv = {(i, j): _pvalue(order[i].last10_runs, order[j].last10_runs)
+          for i in range(n) for j in range(i + 1, n)}
+    sig = holm(pv, alpha)
+    classes: list[list[int]] = []
+    for i in range(n):
+        j = i
+        while j + 1 < n and all(not sig[(k, j + 1)] for k in range(i, j + 1)):
+            j += 1
+        run = list(range(i, j + 1))
+        if not any(set(run) <= set(c) for c in classes):
+            classes.append(run)
+    return order, classes, pv
+
+
+def table_rows(stats: Sequence[MethodStats]) -> dict[str, Any]:
+    order, classes, _pv = equivalence_classes(stats)
+    exp = order[0].experiment if order else ""
+    doc = DOCUMENT_TABLES.get(exp, {})
+    rows = []
+    for i, s in enumerate(order):
+        row = s.to_dict()
+        row["classes"] = [k for k, c in enumerate(classes) if i in c]
+        row["document_mean"] = doc.get(s.method)
+        rows.append(row)
+    return {"experiment": exp, "test": TEST_NAME, "rows": rows,
+            "classes": [[order[i].method for i in c] for c in classes]}
+
+
+def format_table(stats: Sequence[MethodStats]) -> str:
+    """The document-style text table of one experiment (worst first, as in
+    the document)."""
+    t = table_rows(stats)
+    rows = list(reversed(t["rows"]))
+    ncls = len(t["classes"])
+    lines = [f"Experiment: {t['experiment']}   (steps={rows[0]['steps']}, seeds={rows[0]['seeds']}; "
+             f"lower is better)",
+             f"Equivalence classes: {t['test']}"]
+    head = f"{'classes':<{max(7, 2 * ncls)}} {'Method':<16} {'last10':>9} {'std':>7} {'mean':>9} " \
+           f"{'final':>9} {'document':>9}"
+    lines.append(head)
+    lines.append("-" * len(head))
+    for r in rows:
+        marks = " ".join("+" if k in r["classes"] else " " for k in range(ncls))
+        doc = f"{r['document_mean']:9.2f}" if r["document_mean"] is not None else f"{'':>9}"
+        lines.append(f"{marks:<{max(7, 2 * ncls)}} {r['method']:<16} {r['last10_total_bounty']:9.2f} "
+                     f"{r['std']:7.2f} {r['mean_total_bounty']:9.2f} {r['final_total_bounty']:9.2f} {doc}")
+    return "\n".join(lines)
+
+
+def plot(results: dict[str, list[MethodStats]], path: str, smooth: int = 1) -> None:
+    """Total bounty over time per method, one panel per experiment."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    exps = list(results)
+    n = len(exps)
+    cols = 1 if n == 1 else 2
+    rows = -(-n // cols)
+    fig, axes = plt.subplots(rows, cols, figsize=(7 * cols, 4.2 * rows), squeeze=False)
+    for ax, e in zip(axes.flat, exps):
+        for s in sorted(results[e], key=lambda s: -s.last10_total_bounty):
+            y = s.series
+            if smooth > 1 and len(y) >= smooth:
+                y = np.convolve(y, np.ones(smooth) / smooth, mode="valid")
+            x = (np.arange(len(y)) + 0.5) * s.bin_size
+            ax.plot(x, y, lw=0.9, label=s.method)
+        steps = results[e][0].steps
+        seeds = len(results[e][0].seeds)
+        ax.set_title(f"{e} ({seeds} seeds)")
+        ax.set_xlabel("timestep")
+        ax.set_ylabel("total bounty (lower is better)")
+        ax.set_xlim(0, steps)
+        ax.legend(fontsize=7, ncol=2)
+    for ax in list(axes.flat)[n:]:
+        ax.axis("off")
+    fig.tight_layout()
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+
+
+def summarise_runs(method: str, experiment: str, *, steps: int, seeds: int, base_seed: int = 0,
+                   workers: int = 1, options: dict[str, Any] | None = None) -> MethodStats:
+    return evaluate([method], [experiment], steps=steps, seeds=seeds, base_seed=base_seed,
+                    workers=workers, options=options)[experiment][0]
+
+
+def document_methods(experiments: Iterable[str]) -> list[str]:
+    """Union of the methods of the document's tables for these experiments."""
+    out: list[str] = []
+    for e in experiments:
+        for m in DOCUMENT_METHODS.get(e, TABLE_METHODS):
+            if m not in out:
+                out.append(m)
+    return out
+
+
+__all__ = ["ALPHA", "DOCUMENT_TABLES", "EXPERIMENTS", "MethodStats", "TEST_NAME",
+           "equivalence_classes", "evaluate", "format_table", "holm", "plot", "summarise_runs",
+           "table_rows"]

@@ -1,0 +1,114 @@
+"""CLI handlers and statistics."""
+
+from __future__ import annotations
+
+import argparse
+import json
+
+import numpy as np
+import pytest
+
+from evoforage.problems.bounty import stats
+from evoforage.problems.bounty.cli import register
+
+
+def parser():
+    p = argparse.ArgumentParser(prog="evoforage")
+    sub = p.add_subparsers(dest="command")
+    register(sub)
+    return p
+
+
+def run_cli(argv):
+    args = parser().parse_args(argv)
+    return args.func(args)
+
+
+@pytest.mark.parametrize("argv", [
+    ["bounty", "run", "--method", "nope"],
+    ["bounty", "run", "--method", "simple", "--experiment", "nowhere"],
+    ["bounty", "run", "--method", "simple", "--steps", "0"],
+    ["bounty", "run", "--method", "simple", "--steps", "-5"],
+    ["bounty", "run", "--method", "simple", "--steps", "ten"],
+    ["bounty", "run", "--method", "simple", "--seeds", "0"],
+    ["bounty", "run", "--method", "run:abc123"],
+    ["bounty", "run"],
+    ["bounty", "table", "--methods", "simple,bogus", "--steps", "100"],
+    ["bounty", "table", "--experiments", "static,bogus", "--steps", "100"],
+    ["bounty", "table", "--steps", "0"],
+    ["bounty"],
+])
+def test_bad_input_returns_2(argv, capsys):
+    assert run_cli(argv) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert err and err[-1].startswith("evoforage bounty")
+
+
+def test_run_json(capsys):
+    rc = run_cli(["bounty", "run", "--method", "ComplexP", "--experiment", "static",
+                  "--steps", "3000", "--seeds", "2", "--seed", "5", "--json"])
+    assert rc == 0
+    out = json.loads(capsys.readouterr().out)
+    for key in ("method", "experiment", "steps", "seeds", "mean_total_bounty",
+                "last10_total_bounty", "final_total_bounty", "std"):
+        assert key in out
+    assert out["method"] == "ComplexP" and out["experiment"] == "static"
+    assert out["steps"] == 3000 and out["seeds"] == 2 and out["first_seed"] == 5
+    assert out["std"] >= 0 and len(out["last10_runs"]) == 2
+
+
+def test_run_text(capsys):
+    assert run_cli(["bounty", "run", "--method", "greedy", "--steps", "2000"]) == 0
+    assert "last10_total_bounty" in capsys.readouterr().out
+
+
+def test_short_table(tmp_path, capsys):
+    png = tmp_path / "bounty.png"
+    rc = run_cli(["bounty", "table", "--experiments", "static,unreliable",
+                  "--methods", "random,simple,auction", "--steps", "4000", "--seeds", "3",
+                  "--workers", "1", "--json", "--plot", str(png)])
+    assert rc == 0
+    out = json.loads(capsys.readouterr().out)
+    assert "Mann-Whitney" in out["test"] and "Holm" in out["test"]
+    assert [t["experiment"] for t in out["tables"]] == ["static", "unreliable"]
+    rows = out["tables"][0]["rows"]
+    assert [r["last10_total_bounty"] for r in rows] == sorted(r["last10_total_bounty"] for r in rows)
+    assert rows[-1]["method"] == "Random"
+    assert all(r["classes"] for r in rows)
+    assert png.exists() and png.stat().st_size > 1000
+    rc = run_cli(["bounty", "table", "--experiments", "static", "--methods", "simple,greedy",
+                  "--steps", "2000", "--seeds", "2", "--workers", "2"])
+    assert rc == 0
+    assert "Equivalence classes" in capsys.readouterr().out
+
+
+def test_holm():
+    # m = 3: 0.001 <= 0.05/3, 0.02 <= 0.05/2, 0.04 <= 0.05/1
+    assert stats.holm({"a": 0.001, "b": 0.02, "c": 0.04}) == {"a": True, "b": True, "c": True}
+    # 0.03 > 0.05/2 stops the procedure: the later (larger) one is kept too
+    assert stats.holm({"a": 0.001, "b": 0.03, "c": 0.04}) == {"a": True, "b": False, "c": False}
+    assert stats.holm({"a": 0.02, "b": 0.03}) == {"a": True, "b": True}
+    assert stats.holm({"a": 0.03, "b": 0.04}) == {"a": False, "b": False}
+
+
+def _ms(name, values):
+    v = np.asarray(values, float)
+    return stats.MethodStats(method=name, key=name.lower(), experiment="static", steps=10,
+                             seeds=list(range(len(v))), mean_runs=v, last10_runs=v, final_runs=v,
+                             series=np.zeros(1), bin_size=10)
+
+
+def test_equivalence_classes():
+    rng = np.random.default_rng(0)
+    a = _ms("A", 1000 + rng.normal(0, 5, 25))
+    b = _ms("B", a.last10_runs[::-1] + 0.5)  # same spread, shifted a little
+    c = _ms("C", 2000 + rng.normal(0, 5, 25))
+    order, classes, _ = stats.equivalence_classes([c, b, a])
+    names = [s.method for s in order]
+    assert names[-1] == "C"
+    assert [[names[i] for i in cl] for cl in classes] in ([["A", "B"], ["C"]], [["B", "A"], ["C"]])
+    assert c.std > 0 and a.std == pytest.approx(np.std(a.last10_runs, ddof=1))
+    lines = stats.format_table([a, b, c]).splitlines()
+    assert "Mann-Whitney" in lines[1]
+    assert lines[4].split()[1] == "C"  # worst first, as in the document
+    assert lines[4].split()[0] == "+"
