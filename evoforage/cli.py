@@ -260,6 +260,26 @@ def cmd_show(args) -> int:
     return 0
 
 
+def cmd_plot(args) -> int:
+    from evoforage.analysis import plots
+    from evoforage.analysis.data import open_db
+
+    try:
+        conn = open_db(args.db)
+    except FileNotFoundError as err:
+        raise StoreError(str(err)) from None
+    if args.kind == "tree":
+        if not args.run or len(args.run) != 1:
+            raise ConfigError("<command line>", None, "--run", "plot tree needs exactly one --run RUN_ID")
+        fig = plots.best_tree(conn, args.run[0])
+    else:
+        fig = plots.KINDS[args.kind](conn, args.run)
+    Path(args.output).parent.mkdir(parents=True, exist_ok=True)
+    fig.savefig(args.output, dpi=110)
+    print(f"wrote {args.output}")
+    return 0
+
+
 # ---------------------------------------------------------------------------- parser
 def build_parser() -> argparse.ArgumentParser:
     parser = argparse.ArgumentParser(prog="evoforage", description=__doc__.splitlines()[0])
@@ -308,6 +328,14 @@ def build_parser() -> argparse.ArgumentParser:
     show.add_argument("--db", default=DEFAULT_DB)
     show.add_argument("--json", action="store_true")
     show.set_defaults(func=cmd_show)
+
+    plot = sub.add_parser("plot", help="plots over a run database")
+    plot.add_argument("kind", choices=["fitness", "cooperation", "study", "size", "tree"])
+    plot.add_argument("--db", default=DEFAULT_DB)
+    plot.add_argument("--run", type=int, action="append", metavar="RUN_ID",
+                      help="limit to these runs (repeatable); `tree` takes one")
+    plot.add_argument("-o", "--output", required=True, metavar="OUT.png")
+    plot.set_defaults(func=cmd_plot)
 
     try:
         from evoforage.problems.bounty.cli import register as register_bounty

@@ -353,3 +353,17 @@ def test_carrier_delivers_to_any_side(make_scene, with_pickup, side, start, faci
     assert w.collected_mask[0], side
     assert w.ledger.individual.tolist() == [1.0]
     assert (w.state.target_depth(w.box_corners[0]) >= 0).all()
+
+
+def test_knockout_debits_collectors_option():
+    from evoforage.problems.foraging.config import FitnessConfig
+    from evoforage.problems.foraging.fitness import CreditLedger
+
+    ledger = CreditLedger(3, FitnessConfig(knockout_debits="collectors"), 100)
+    ledger.collect(0, "small", 1.0, [0], 10)
+    ledger.knock_out(0, "small", [2], 20)  # robot 2 pushed it out, robot 0 loses the credit
+    assert list(ledger.individual) == [0.0, 0.0, 0.0]
+    default = CreditLedger(3, FitnessConfig(), 100)
+    default.collect(0, "small", 1.0, [0], 10)
+    default.knock_out(0, "small", [2], 20)
+    assert list(default.individual) == [1.0, 0.0, -1.0]

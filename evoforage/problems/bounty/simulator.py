@@ -47,10 +47,11 @@ features of all tasks available to it in a buffer, and resumes with the
 chosen task.
 
 Randomness: every draw comes from generators owned by the run: a world
-generator (task centres, initial locations and traps) and a dynamics
-generator (``numpy.random.Generator``, passed into the compiled code).  Both
-are spawned from ``numpy.random.SeedSequence(seed)``, so the same seed gives
-the same task layout under every method.
+generator (``numpy.random.Generator``: task centres, initial locations and
+traps) and a dynamics generator (xoshiro256** whose 256-bit state lives in
+an array of the run, used by the compiled code).  Both are seeded from
+``numpy.random.SeedSequence(seed)``, so the same seed gives the same task
+layout under every method.
 """
 
 from __future__ import annotations
@@ -340,6 +341,70 @@ _inl = nb.njit(cache=True, nogil=True, _nrt=False)
 _tiny = nb.njit(cache=True, nogil=True, _nrt=False, inline="always")
 
 
+# -- the run's random generator: xoshiro256** on a uint64[4] state array ----
+# (a numpy Generator argument costs ~18 us per call of the compiled loop, which
+# matters when the loop returns to Python for every scored decision)
+
+_U5 = np.uint64(5)
+_U9 = np.uint64(9)
+_U7 = np.uint64(7)
+_U17 = np.uint64(17)
+_U45 = np.uint64(45)
+_U11 = np.uint64(11)
+_U64 = np.uint64(64)
+_INV53 = 1.0 / 9007199254740992.0  # 2**-53
+
+
+@_tiny
+def _rotl(x, k):
+    return (x << k) | (x >> (_U64 - k))
+
+
+@_tiny
+def _next_u64(st):
+    s0 = st[0]
+    s1 = st[1]
+    s2 = st[2]
+    s3 = st[3]
+    result = _rotl(s1 * _U5, _U7) * _U9
+    t = s1 << _U17
+    s2 ^= s0
+    s3 ^= s1
+    s1 ^= s2
+    s0 ^= s3
+    s2 ^= t
+    s3 = _rotl(s3, _U45)
+    st[0] = s0
+    st[1] = s1
+    st[2] = s2
+    st[3] = s3
+    return result
+
+
+@_tiny
+def _rand(st):
+    """Uniform double in [0, 1)."""
+    return np.float64(_next_u64(st) >> _U11) * _INV53
+
+
+@_inl
+def _randn(st):
+    """Standard normal (Box-Muller; one value per call)."""
+    u1 = _rand(st)
+    while u1 <= 0.0:
+        u1 = _rand(st)
+    u2 = _rand(st)
+    return math.sqrt(-2.0 * math.log(u1)) * math.cos(2.0 * math.pi * u2)
+
+
+def rng_state(seed_sequence: np.random.SeedSequence) -> np.ndarray:
+    """A xoshiro256** state seeded from a SeedSequence (never all zero)."""
+    st = seed_sequence.generate_state(4, np.uint64)
+    if not st.any():
+        st[0] = np.uint64(0x9E3779B97F4A7C15)
+    return st
+
+
 @_tiny
 def _bounty(ti, fp, c, s):
     if ti[c, T_PRESENT] == 1:
@@ -507,8 +572,8 @@ def _respawn_location(ip, fp, ti, c, rng):
     x = ti[c, T_CX]
     y = ti[c, T_CY]
     if sig > 0.0:
-        x += np.int64(math.floor(sig * rng.standard_normal() + 0.5))
-        y += np.int64(math.floor(sig * rng.standard_normal() + 0.5))
+        x += np.int64(math.floor(sig * _randn(rng) + 0.5))
+        y += np.int64(math.floor(sig * _randn(rng) + 0.5))
     if ip[P_CLIP] == 1:
         x = min(max(x, 0), ip[P_W] - 1)
         y = min(max(y, 0), ip[P_H] - 1)
@@ -544,14 +609,14 @@ def _complete(ist, fst, ip, fp, ai, af, ti, Tt, Ps, Pc, a, s, pos, rng):
     dmin = ip[P_DMIN]
     dmax = ip[P_DMAX]
     if dmax > dmin:
-        delay = dmin + np.int64(rng.random() * (dmax - dmin + 1))
+        delay = dmin + np.int64(_rand(rng) * (dmax - dmin + 1))
     else:
         delay = dmin
     ti[c, T_RESPAWN] = s + delay
     _respawn_location(ip, fp, ti, c, rng)
     if fp[Q_TRAP_PROB] > 0.0:
-        if rng.random() < fp[Q_TRAP_PROB]:
-            ti[c, T_TRAP] = np.int64(rng.random() * N)
+        if _rand(rng) < fp[Q_TRAP_PROB]:
+            ti[c, T_TRAP] = np.int64(_rand(rng) * N)
         elif ip[P_TRAP_PERSIST] == 0:
             ti[c, T_TRAP] = -1
     ti[c, T_INST] += 1
@@ -578,7 +643,7 @@ def _pick_random(ai, ti, a, free_only, rng):
             n += 1
     if n == 0:
         return -1
-    k = np.int64(rng.random() * n)
+    k = np.int64(_rand(rng) * n)
     for c in range(C):
         if free_only:
             ok = ti[c, T_PRESENT] == 1 and ti[c, T_NCOMMIT] == 0
@@ -646,7 +711,7 @@ def _choose(ai, af, ti, ip, fp, Tt, Ps, Pc, Rr, work, etab, a, s, rng, ist):
     if kind == K_RANDOM_FREE:
         return _pick_random(ai, ti, a, True, rng)
     eps = af[a, AF_EPS]
-    if eps > 0.0 and rng.random() < eps:
+    if eps > 0.0 and _rand(rng) < eps:
         ist[I_RANDOM_DECISIONS] += 1
         return _pick_random(ai, ti, a, False, rng)
     if kind == K_AUCTION:
@@ -745,7 +810,7 @@ def _turn(ist, fst, ip, fp, ai, af, ti, Tt, Ps, Pc, Rr, Rb, Rs, Ri, feat, cand, 
             _observe_rates(ti, fp, Rr, Rb, Rs, Ri, a, s)
         if kind == K_SCORED:
             eps = af[a, AF_EPS]
-            if eps > 0.0 and rng.random() < eps:
+            if eps > 0.0 and _rand(rng) < eps:
                 ist[I_RANDOM_DECISIONS] += 1
                 ch = _pick_random(ai, ti, a, False, rng)
                 if ch < 0:
@@ -896,7 +961,7 @@ def _run(ist, fst, ip, fp, ai, af, ti, Tt, Ps, Pc, Rr, Rb, Rs, Ri, sched, bins, 
                 else:
                     ai[a, A_POS] = -1
             for i in range(n - 1, 0, -1):
-                j = np.int64(rng.random() * (i + 1))
+                j = np.int64(_rand(rng) * (i + 1))
                 tmp = perm[i]
                 perm[i] = perm[j]
                 perm[j] = tmp
@@ -1042,7 +1107,7 @@ class _Engine:
         C = cfg.n_classes
         world_ss, dyn_ss = np.random.SeedSequence(self.seed).spawn(2)
         wrng = np.random.default_rng(world_ss)
-        self.rng = np.random.default_rng(dyn_ss)
+        self.rng = rng_state(dyn_ss)  # the compiled loop's generator
 
         if cfg.task_centres is not None:
             centres = np.asarray(cfg.task_centres, dtype=np.int64).reshape(C, 2)

@@ -72,6 +72,9 @@ class FitnessConfig(Strict):
     bonus: float = Field(20.0, ge=0)
     blame_growth: float = Field(1.5, gt=1.0)
     blame_max_growths: int | None = Field(None, ge=1, description="original: 5; None: until found")
+    knockout_debits: Literal["participants", "collectors"] = Field(
+        "participants", description="who loses a knocked-out resource's credit: those "
+        "responsible for knocking it out (SPEC), or those it credited when collected")
 
 
 class TaskConfig(Strict):

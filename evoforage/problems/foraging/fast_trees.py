@@ -1,7 +1,7 @@
 """A numba interpreter for the foraging GP trees: every robot's tree in one call per step.
 
 The Python path (:func:`evoforage.engine.trees.compile_tree`, one closure call per robot) costs
-some 10-20 µs per robot and step. Here the trees of a team are encoded once into one flat
+some 6-10 µs per robot and step. Here the trees of a team are encoded once into one flat
 array and one ``@njit`` kernel runs all active robots' programs, with results identical (bit
 for bit) to the closures of :mod:`primitives.foraging`.
 

@@ -40,8 +40,8 @@ class CreditLedger:
 
     def knock_out(self, resource: int, size: str, robots: list[int], step: int):
         value = self.credit_held.pop(resource, 0.0)
-        if not robots:
-            # nobody to blame: take the credit back from those who earned it
+        if not robots or self.rules.knockout_debits == "collectors":
+            # take the credit back from those who earned it (also when nobody is to blame)
             robots = [e["robots"] for e in self.events
                       if e["event"] == "collected" and e["resource"] == resource][-1]
         self._share(robots, -value)
