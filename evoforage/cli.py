@@ -120,12 +120,7 @@ def cmd_simulate(args) -> int:
 
 # ---------------------------------------------------------------------------- evolve
 def cmd_evolve(args) -> int:
-    from rich.console import Console
-    from rich.progress import (BarColumn, MofNCompleteColumn, Progress, TextColumn,
-                               TimeElapsedColumn)
-
-    from evoforage.driver import check_resumable, evolve_into_store, package_versions
-    from evoforage.engine.evaluators import make_executor
+    from evoforage.driver import check_resumable, package_versions
     from evoforage.problems.foraging.problem import (ForagingExperiment, ForagingProblem,
                                                      resolve_experiment)
     from evoforage.store.db import RunStore
@@ -155,15 +150,34 @@ def cmd_evolve(args) -> int:
             morphology=exp.morphology_name, task=exp.task.name,
             team_composition=exp.teams.composition, selection_level=exp.teams.selection,
             preset=exp.preset, morphology_yaml=exp.morphology_yaml)
-    console = Console(stderr=True)
-    per_gen = problem.tasks_per_generation(exp.gp.population)
+    executor = (exp.executor.kind, exp.executor.workers, exp.executor.scheduler)
+    summary = evolve_with_progress(problem, exp.gp, store, run_id, executor, seed=exp.seed,
+                                   resume=args.resume is not None, quiet=args.quiet)
+    title = (f"{exp.morphology_name} on {exp.task.name}, {exp.teams.composition} teams, "
+             f"{exp.teams.selection} selection, seed {exp.seed}")
+    print_run_summary(summary, title, exp.gp.generations, args.json)
+    return 0
+
+
+def evolve_with_progress(problem, params, store, run_id: int, executor, *, seed: int,
+                         resume: bool, quiet: bool):
+    """Run a problem's evolution into the store behind a rich progress bar (on stderr)."""
+    from rich.console import Console
+    from rich.progress import (BarColumn, MofNCompleteColumn, Progress, TextColumn,
+                               TimeElapsedColumn)
+
+    from evoforage.driver import evolve_into_store
+    from evoforage.engine.evaluators import make_executor
+
+    better = (lambda a, b: a < b) if problem.direction == "min" else (lambda a, b: a > b)
+    per_gen = problem.tasks_per_generation(params.population)
     best = {"ind": None, "team": None}
     columns = [TextColumn("[bold]{task.description}"), BarColumn(), MofNCompleteColumn(),
                TimeElapsedColumn(), TextColumn("{task.fields[best]}")]
     done_before = store.run(run_id)["generations_done"]
-    with make_executor(exp.executor.kind, exp.executor.workers, exp.executor.scheduler) as ex, \
-            Progress(*columns, console=console, transient=False, disable=args.quiet) as progress:
-        gen_bar = progress.add_task("generations", total=exp.gp.generations,
+    with make_executor(*executor) as ex, \
+            Progress(*columns, console=Console(stderr=True), disable=quiet) as progress:
+        gen_bar = progress.add_task("generations", total=params.generations,
                                     completed=done_before, best="")
         eval_bar = progress.add_task("evaluations", total=per_gen, best="")
 
@@ -173,28 +187,29 @@ def cmd_evolve(args) -> int:
         def on_generation(gen, summary):
             for key, col in (("ind", "best_individual_fitness"), ("team", "best_team_fitness")):
                 v = summary.get(col)
-                if v is not None and not math.isnan(v) and (best[key] is None or v > best[key]):
+                if v is not None and not math.isnan(v) and (best[key] is None or better(v, best[key])):
                     best[key] = v
             progress.update(gen_bar, completed=gen + 1,
                             best=f"best team {_fmt(best['team'])}  individual {_fmt(best['ind'])}")
             progress.reset(eval_bar, total=per_gen)
 
-        summary = evolve_into_store(problem, exp.gp, store, run_id, ex, seed=exp.seed,
-                                    resume=args.resume is not None, on_generation=on_generation,
-                                    on_evaluated=on_evaluated)
+        summary = evolve_into_store(problem, params, store, run_id, ex, seed=seed, resume=resume,
+                                    on_generation=on_generation, on_evaluated=on_evaluated)
     store.close()
-    if args.json:
+    return summary
+
+
+def print_run_summary(summary, title: str, generations: int, as_json: bool) -> None:
+    if as_json:
         _print_json(summary.to_dict())
-    else:
-        print(f"run {summary.run_id}: {exp.morphology_name} on {exp.task.name}, "
-              f"{exp.teams.composition} teams, {exp.teams.selection} selection, seed {exp.seed}")
-        print(f"  generations done      {summary.generations_done}/{exp.gp.generations} ({summary.status})")
-        print(f"  best team fitness     {_fmt(summary.best_team_fitness)}")
-        print(f"  best individual       {_fmt(summary.best_individual_fitness)}")
-        print(f"  wall time             {summary.wall_seconds:.1f} s")
-        print(f"  data                  {summary.db_path}  (evoforage report --db {summary.db_path};"
-              f" evoforage show {summary.run_id} --db {summary.db_path})")
-    return 0
+        return
+    print(f"run {summary.run_id}: {title}")
+    print(f"  generations done      {summary.generations_done}/{generations} ({summary.status})")
+    print(f"  best team fitness     {_fmt(summary.best_team_fitness)}")
+    print(f"  best individual       {_fmt(summary.best_individual_fitness)}")
+    print(f"  wall time             {summary.wall_seconds:.1f} s")
+    print(f"  data                  {summary.db_path}  (evoforage report --db {summary.db_path};"
+          f" evoforage show {summary.run_id} --db {summary.db_path})")
 
 
 # ---------------------------------------------------------------------------- report / show

@@ -17,7 +17,9 @@ import numpy as np
 
 from evoforage.engine.psets import TypedPrimitiveSet
 
-FEATURES = ("B", "T", "P", "PC", "R", "D", "N", "AGE")
+#: GP input name -> the simulator's feature name
+FEATURES = {"B": "bounty", "T": "T", "P": "P", "PC": "Pc", "R": "R", "D": "dist",
+            "N": "committed", "AGE": "age"}
 
 
 class Score: ...

@@ -79,3 +79,29 @@ def test_tree_controller_with_random_bearing_is_deterministic():
     assert_identical(*runs)
     other = episode(ForagingWorld(task, morph), TreeTeamController(morph, [tree]), 4, 300)
     assert not np.allclose(runs[0][1], other[1])
+
+
+def test_fast_interpreter_gives_the_same_episodes_as_python_closures():
+    """The numba tree path against the plain closures: whole episodes, fixed seeds."""
+    import numpy as np
+
+    from evoforage.engine.trees import ramped_half_and_half
+    from evoforage.problems.foraging.config import load_morphology, load_task
+    from evoforage.problems.foraging.controllers import TreeTeamController
+    from evoforage.problems.foraging.world import ForagingWorld
+
+    for morph_name, seed in (("3U", 1), ("4U3T", 2), ("8T", 3)):
+        morph = load_morphology(morph_name)
+        task = load_task("medium", robots=10, steps=400)
+        slow = TreeTeamController(morph, [], fast=False)
+        trees = [str(t) for t in ramped_half_and_half(slow.pset, np.random.default_rng(seed), 10, 2, 6)]
+        trees[0] = "WheelDriveFromBearing(RandomBearing)"  # exercise the random stream
+        slow.set_trees(trees)
+        fast = TreeTeamController(morph, trees)
+        assert fast.programs is not None and slow.programs is None
+        world = ForagingWorld(task, morph)
+        a = world.run_episode(slow, seed=seed)
+        pos_a = world.robot_pos.copy()
+        b = world.run_episode(fast, seed=seed)
+        assert a.individual_fitness == b.individual_fitness and a.steps == b.steps
+        assert np.array_equal(pos_a, world.robot_pos)

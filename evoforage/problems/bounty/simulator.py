@@ -1031,6 +1031,7 @@ class RunResult:
     abandons: int
     decisions: int
     random_decisions: int
+    event_steps: int  # steps the engine actually processed (the rest are skipped)
     wins: np.ndarray
     agent_losses: np.ndarray
     earned: np.ndarray
@@ -1259,6 +1260,7 @@ class _Engine:
             abandons=int(self.ist[I_ABANDONS]),
             decisions=int(self.ist[I_DECISIONS]),
             random_decisions=int(self.ist[I_RANDOM_DECISIONS]),
+            event_steps=int(self.ist[I_EVENT_STEPS]),
             wins=self.ai[:, A_WINS].copy(),
             agent_losses=self.ai[:, A_NLOSS].copy(),
             earned=self.af[:, AF_EARNED].copy(),

@@ -299,18 +299,21 @@ def plot(results: dict[str, list[MethodStats]], path: str, smooth: int = 1) -> N
     cols = 1 if n == 1 else 2
     rows = -(-n // cols)
     fig, axes = plt.subplots(rows, cols, figsize=(7 * cols, 4.2 * rows), squeeze=False)
+    cmap = plt.get_cmap("tab20")
+    styles = ("-", "--", ":", "-.")
     for ax, e in zip(axes.flat, exps):
-        for s in sorted(results[e], key=lambda s: -s.last10_total_bounty):
+        for k, s in enumerate(sorted(results[e], key=lambda s: -s.last10_total_bounty)):
             y = s.series
             if smooth > 1 and len(y) >= smooth:
                 y = np.convolve(y, np.ones(smooth) / smooth, mode="valid")
             x = (np.arange(len(y)) + 0.5) * s.bin_size
-            ax.plot(x, y, lw=0.9, label=s.method)
+            ax.plot(x, y, lw=0.9, color=cmap(k % 20), ls=styles[(k // 20) % 4],
+                    label=f"{s.method} ({s.last10_total_bounty:.0f})")
         steps = results[e][0].steps
         seeds = len(results[e][0].seeds)
         ax.set_title(f"{e} ({seeds} seeds)")
         ax.set_xlabel("timestep")
-        ax.set_ylabel("total bounty (lower is better)")
+        ax.set_ylabel(f"total bounty, mean of {s.bin_size}-step bins (lower is better)")
         ax.set_xlim(0, steps)
         ax.legend(fontsize=7, ncol=2)
     for ax in list(axes.flat)[n:]:

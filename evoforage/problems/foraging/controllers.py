@@ -13,6 +13,9 @@ import math
 import numpy as np
 
 from evoforage.engine.trees import compile_tree, parse_tree
+from evoforage.problems.foraging.fast_trees import (
+    UniformStream, UnsupportedPrimitive, encode_tree, evaluate_step, link_programs,
+)
 from evoforage.problems.foraging.world import drive_towards_bearing
 from primitives.foraging import RandomSource, build_pset
 
@@ -82,45 +85,77 @@ class HeuristicController:
 
 
 class TreeTeamController:
-    """One compiled GP tree per robot (heterogeneous) or one for all (homogeneous).
+    """One GP tree per robot (heterogeneous) or one for all (homogeneous).
 
-    Trees are given as strings and parsed against the morphology's primitive set; compiled
-    functions are cached per controller, so a worker compiles each distinct tree once.
+    Trees are given as strings and parsed against the morphology's primitive set. By default
+    all robots' trees run in one numba call per step (:mod:`fast_trees`), which gives the
+    same drives and draws the same RandomBearing values as the Python closures; ``fast=False``
+    (or a tree with a primitive the interpreter does not know, e.g. from a third-party sensor)
+    uses the closures. Encoded and compiled trees are cached per tree string, so a worker
+    compiles each distinct tree once.
     """
 
+    CACHE_LIMIT = 20_000  # trees; older generations' are dropped past it
+
     def __init__(self, morphology, tree_strings: list[str], max_depth: int = 7,
-                 pset_options: dict | None = None):
+                 pset_options: dict | None = None, fast: bool = True):
         self.random_source = RandomSource()
         self.pset = build_pset(morphology.gp_inputs, self.random_source, max_depth=max_depth,
                                **(pset_options or {}))
         self.kinds = [inp.gp_type for inp in morphology.gp_inputs]
+        self.fast = fast
+        self._parsed: dict[str, object] = {}
+        self._encoded: dict[str, object] = {}
         self._compiled: dict[str, object] = {}
         self.set_trees(tree_strings)
 
+    def _cached(self, cache: dict, text: str, build):
+        value = cache.get(text)
+        if value is None:
+            if len(cache) > self.CACHE_LIMIT:
+                cache.clear()
+            value = cache[text] = build(text)
+        return value
+
+    def parsed(self, text: str):
+        return self._cached(self._parsed, text, lambda t: parse_tree(t, self.pset))
+
     def compiled(self, text: str):
-        fn = self._compiled.get(text)
-        if fn is None:
-            if len(self._compiled) > 20_000:  # old generations' trees: let them go
-                self._compiled.clear()
-            fn = compile_tree(parse_tree(text, self.pset), self.pset)
-            self._compiled[text] = fn
-        return fn
+        return self._cached(self._compiled, text, lambda t: compile_tree(self.parsed(t), self.pset))
 
     def set_trees(self, tree_strings: list[str]) -> None:
         self.tree_strings = list(tree_strings)
-        self.functions = [self.compiled(t) for t in self.tree_strings]
+        self.programs = None
+        if self.fast and self.tree_strings:
+            try:
+                encoded = [self._cached(self._encoded, t, lambda t: encode_tree(self.parsed(t), self.pset))
+                           for t in self.tree_strings]
+                self.programs = link_programs(encoded, len(self.kinds))
+            except UnsupportedPrimitive:
+                self.programs = None
+        if self.programs is None:
+            self.functions = [self.compiled(t) for t in self.tree_strings]
 
     def reset(self, world, rng):
-        if len(self.functions) not in (1, world.n_robots):
-            raise ValueError(f"{len(self.functions)} trees for {world.n_robots} robots")
-        self.random_source.rng = rng
-        self.functions_per_robot = (self.functions * world.n_robots
-                                    if len(self.functions) == 1 else self.functions)
-        self.drives = np.zeros((world.n_robots, 2))
-        self.boolean = [k == "Boolean" for k in self.kinds]
+        n = world.n_robots
+        if len(self.tree_strings) not in (1, n):
+            raise ValueError(f"{len(self.tree_strings)} trees for {n} robots")
+        self.drives = np.zeros((n, 2))
+        if self.programs is not None:
+            self.robot_program = (np.zeros(n, dtype=np.int64) if len(self.tree_strings) == 1
+                                  else np.arange(n, dtype=np.int64))
+            self.stream = UniformStream(rng)
+        else:
+            self.random_source.rng = rng
+            self.functions_per_robot = (self.functions * n if len(self.functions) == 1
+                                        else self.functions)
+            self.boolean = [k == "Boolean" for k in self.kinds]
 
     def act(self, inputs, controlled):
         drives = self.drives
+        if self.programs is not None:
+            return evaluate_step(self.programs, self.robot_program, inputs, controlled,
+                                 self.stream, drives)
         boolean = self.boolean
         rows = inputs.tolist()
         for i in np.flatnonzero(controlled):

@@ -1,0 +1,165 @@
+"""Evolving bounty-hunting allocation policies with the typed GP engine.
+
+One tree scores every available task for the deciding agent (``primitives/bounty.py``); all
+agents share it and commit to the argmax, learning T, P and R as Simple / Complex do. Fitness
+is the mean total outstanding bounty over the horizon (lower is better), averaged over seeds
+and the chosen experiments. In the run store the team measure is that total bounty and the
+individual measure each agent's collected bounty.
+"""
+
+from __future__ import annotations
+
+import math
+from typing import Literal
+
+import numpy as np
+from pydantic import BaseModel, ConfigDict, Field, field_validator
+
+from evoforage.engine.algorithm import GPParams
+from evoforage.engine.rng import evaluation_seed
+from evoforage.engine.trees import compile_tree, parse_tree
+from primitives.bounty import FEATURES, build_pset
+
+
+class Strict(BaseModel):
+    model_config = ConfigDict(extra="forbid", frozen=True)
+
+
+PRESETS = {
+    "smoke": {"gp": {"population": 12, "generations": 2}, "steps": 2000, "seeds": 1},
+    "quick": {"gp": {"population": 40, "generations": 10}, "steps": 20_000, "seeds": 2},
+    "paper": {"gp": {"population": 200, "generations": 30}, "steps": 200_000, "seeds": 3},
+}
+
+
+class BountyExperiment(Strict):
+    """A resolved bounty evolution, as stored in the run database."""
+
+    experiments: tuple[str, ...] = ("static",)
+    steps: int = Field(20_000, ge=10)
+    seeds: int = Field(2, ge=1)
+    seed: int = 1
+    preset: str | None = None
+    gp: GPParams = Field(default_factory=GPParams)
+    executor: Literal["serial", "process", "dask"] = "process"
+    workers: int | None = Field(None, ge=1)
+
+    @field_validator("experiments")
+    @classmethod
+    def _known(cls, v):
+        from evoforage.problems.bounty.experiments import EXPERIMENTS
+
+        unknown = [e for e in v if e not in EXPERIMENTS]
+        if unknown:
+            raise ValueError(f"unknown experiments {unknown} (known: {', '.join(EXPERIMENTS)})")
+        if not v:
+            raise ValueError("choose at least one experiment")
+        return tuple(v)
+
+    def stored_config(self) -> dict:
+        return {**self.model_dump(mode="json"), "direction": "min", "problem": "bounty"}
+
+    @classmethod
+    def from_stored(cls, config: dict) -> "BountyExperiment":
+        return cls.model_validate({k: v for k, v in config.items()
+                                   if k not in ("direction", "problem")})
+
+
+def resolve_bounty_experiment(preset: str | None = None, experiments: list[str] | None = None,
+                              seed: int | None = None, steps: int | None = None,
+                              seeds: int | None = None, population: int | None = None,
+                              generations: int | None = None, executor: str | None = None,
+                              workers: int | None = None) -> BountyExperiment:
+    base = PRESETS[preset or "quick"]
+    gp = dict(base["gp"])
+    gp.update({k: v for k, v in (("population", population), ("generations", generations)) if v})
+    data = {"preset": preset or "quick", "gp": gp, "steps": steps or base["steps"],
+            "seeds": seeds or base["seeds"]}
+    for key, value in (("experiments", experiments), ("seed", seed), ("executor", executor),
+                       ("workers", workers)):
+        if value is not None:
+            data[key] = value
+    from evoforage.config import validate
+
+    return validate(BountyExperiment, data)
+
+
+class BountyProblem:
+    name = "bounty"
+    direction = "min"
+
+    def __init__(self, experiment: BountyExperiment):
+        self.experiment = experiment
+        self.psets = [build_pset(experiment.gp.max_depth)]
+        self.evaluate = evaluate_policy
+
+    def tasks_per_generation(self, population_size: int) -> int:
+        return population_size * len(self.experiment.experiments) * self.experiment.seeds
+
+    def make_tasks(self, population, generation, rng) -> list[dict]:
+        exp = self.experiment
+        tasks = []
+        for i, ind in enumerate(population):
+            for name in exp.experiments:
+                for s in range(exp.seeds):
+                    # every individual of a generation meets the same worlds: a fair comparison
+                    world_seed = evaluation_seed(exp.seed, generation, 1_000_000 + s)
+                    tasks.append({"tree": ind.to_strings()[0], "experiment": name,
+                                  "steps": exp.steps, "seed": world_seed, "members": [i],
+                                  "max_depth": exp.gp.max_depth})
+        return tasks
+
+    def assign(self, population, tasks, outcomes) -> dict:
+        scores: list[list[float]] = [[] for _ in population]
+        rows, totals = [], []
+        for k, (task, out) in enumerate(zip(tasks, outcomes)):
+            i = task["members"][0]
+            if not out.ok:
+                rows.append((k, task["seed"], task["members"], None, None, None, None, None,
+                             True, out.error))
+                continue
+            res = out.value
+            scores[i].append(res["mean_total_bounty"])
+            totals.append(res["mean_total_bounty"])
+            rows.append((k, task["seed"], task["members"], res["mean_total_bounty"],
+                         res["earned"], {"experiment": task["experiment"],
+                                         "completions": res["completions"]},
+                         None, task["steps"], False, None))
+        for ind, values in zip(population, scores):
+            ind.fitness = float(np.mean(values)) if values else math.nan
+        return {"evaluations": rows,
+                "best_team_fitness": min(totals) if totals else math.nan,
+                "mean_team_fitness": float(np.mean(totals)) if totals else math.nan,
+                "failed_evaluations": sum(1 for o in outcomes if not o.ok),
+                "evaluations_count": len(tasks)}
+
+
+_PSETS: dict[int, object] = {}
+
+
+def policy_method(tree_text: str, max_depth: int = 7, name: str = "evolved"):
+    """A simulator method whose agents commit to the argmax of the tree's scores."""
+    from evoforage.problems.bounty.methods import scored
+
+    pset = _PSETS.get(max_depth) or _PSETS.setdefault(max_depth, build_pset(max_depth))
+    fn = compile_tree(parse_tree(tree_text, pset), pset)
+    names = list(FEATURES.items())
+
+    def score(features):
+        values = fn(*(features[feature] for _, feature in names))
+        return np.broadcast_to(np.asarray(values, dtype=np.float64), features["bounty"].shape)
+
+    return scored(score, name=name)
+
+
+def evaluate_policy(task: dict) -> dict:
+    """One seed of one experiment with the evolved policy; plain data in and out."""
+    from evoforage.problems.bounty.experiments import make_experiment
+    from evoforage.problems.bounty.simulator import simulate
+
+    cfg = make_experiment(task["experiment"], steps=task["steps"])
+    result = simulate(cfg, policy_method(task["tree"], task["max_depth"]), seed=task["seed"],
+                      experiment=task["experiment"])
+    return {"mean_total_bounty": result.mean_total_bounty,
+            "last10_total_bounty": result.last10_total_bounty,
+            "earned": [float(x) for x in result.earned], "completions": int(result.completions)}
