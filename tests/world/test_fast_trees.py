@@ -61,7 +61,7 @@ def random_trees(pset, rng, per_height=12):
 
 def compare_team(morph, strings, seed, steps=4, pset_options=None, homogeneous=False):
     """Run the Python controller and the kernel side by side for a few steps."""
-    ctrl = TreeTeamController(morph, strings, pset_options=pset_options)
+    ctrl = TreeTeamController(morph, strings, pset_options=pset_options, fast=False)
     kinds = [i.gp_type for i in morph.gp_inputs]
     rng_py = np.random.default_rng(seed)
     rng_fast = np.random.default_rng(seed)
