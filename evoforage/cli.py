@@ -120,7 +120,7 @@ def cmd_simulate(args) -> int:
 
 # ---------------------------------------------------------------------------- evolve
 def cmd_evolve(args) -> int:
-    from evoforage.driver import check_resumable, package_versions
+    from evoforage.driver import check_resumable
     from evoforage.problems.foraging.problem import (ForagingExperiment, ForagingProblem,
                                                      resolve_experiment)
     from evoforage.store.db import RunStore
@@ -144,15 +144,11 @@ def cmd_evolve(args) -> int:
         store = RunStore(args.db)  # opened only once the configuration is known to be good
     problem = ForagingProblem(exp)
     if run_id is None:
-        run_id = store.create_run(
-            problem="foraging", config=exp.stored_config(), seed=exp.seed,
-            generations=exp.gp.generations, versions=package_versions(),
-            morphology=exp.morphology_name, task=exp.task.name,
-            team_composition=exp.teams.composition, selection_level=exp.teams.selection,
-            preset=exp.preset, morphology_yaml=exp.morphology_yaml)
+        run_id = create_foraging_run(store, exp)
     executor = (exp.executor.kind, exp.executor.workers, exp.executor.scheduler)
     summary = evolve_with_progress(problem, exp.gp, store, run_id, executor, seed=exp.seed,
                                    resume=args.resume is not None, quiet=args.quiet)
+    store.close()
     title = (f"{exp.morphology_name} on {exp.task.name}, {exp.teams.composition} teams, "
              f"{exp.teams.selection} selection, seed {exp.seed}")
     print_run_summary(summary, title, exp.gp.generations, args.json)
@@ -193,10 +189,8 @@ def evolve_with_progress(problem, params, store, run_id: int, executor, *, seed:
                             best=f"best team {_fmt(best['team'])}  individual {_fmt(best['ind'])}")
             progress.reset(eval_bar, total=per_gen)
 
-        summary = evolve_into_store(problem, params, store, run_id, ex, seed=seed, resume=resume,
-                                    on_generation=on_generation, on_evaluated=on_evaluated)
-    store.close()
-    return summary
+        return evolve_into_store(problem, params, store, run_id, ex, seed=seed, resume=resume,
+                                 on_generation=on_generation, on_evaluated=on_evaluated)
 
 
 def print_run_summary(summary, title: str, generations: int, as_json: bool) -> None:
@@ -212,11 +206,84 @@ def print_run_summary(summary, title: str, generations: int, as_json: bool) -> N
           f" evoforage show {summary.run_id} --db {summary.db_path})")
 
 
+def create_foraging_run(store, exp) -> int:
+    from evoforage.driver import package_versions
+
+    return store.create_run(
+        problem="foraging", config=exp.stored_config(), seed=exp.seed,
+        generations=exp.gp.generations, versions=package_versions(),
+        morphology=exp.morphology_name, task=exp.task.name,
+        team_composition=exp.teams.composition, selection_level=exp.teams.selection,
+        preset=exp.preset, morphology_yaml=exp.morphology_yaml)
+
+
+def cmd_sweep(args) -> int:
+    from evoforage.analysis.data import open_db, study_table
+    from evoforage.driver import summarise_run
+    from evoforage.problems.foraging.problem import ForagingProblem
+    from evoforage.problems.foraging.study import load_study, run_key
+    from evoforage.store.db import RunStore
+
+    study, experiments = load_study(args.study)  # the whole grid is validated first
+    store = RunStore(args.db)
+    existing = {}
+    for run in store.runs():
+        if run["problem"] == "foraging":
+            existing.setdefault(run_key(run["config"]), run)
+    summaries = []
+    for k, exp in enumerate(experiments, 1):
+        if args.workers:
+            exp = exp.model_copy(update={"executor": exp.executor.model_copy(
+                update={"workers": args.workers})})
+        run = existing.get(run_key(exp.stored_config()))
+        label = (f"[{k}/{len(experiments)}] {exp.morphology_name} {exp.task.name} "
+                 f"{exp.teams.composition}/{exp.teams.selection} seed {exp.seed}")
+        if run is not None and run["status"] == "finished":
+            print(f"{label}: finished before (run {run['run_id']}), skipped", file=sys.stderr)
+            summaries.append(summarise_run(store, run["run_id"]).to_dict())
+            continue
+        resume = run is not None
+        run_id = run["run_id"] if resume else create_foraging_run(store, exp)
+        print(f"{label}: {'resuming' if resume else 'starting'} run {run_id}", file=sys.stderr)
+        summary = evolve_with_progress(ForagingProblem(exp), exp.gp, store, run_id,
+                                       (exp.executor.kind, exp.executor.workers,
+                                        exp.executor.scheduler),
+                                       seed=exp.seed, resume=resume, quiet=args.quiet)
+        summaries.append(summary.to_dict())
+    store.close()
+    ids = [s["run_id"] for s in summaries]
+    table = study_table(open_db(args.db), ids)
+    if args.json:
+        _print_json({"study": study.name, "runs": summaries,
+                     "table": table.to_dict(orient="records")})
+    else:
+        print(f"study {study.name}: {len(summaries)} runs in {args.db}")
+        print(table.to_string(index=False, float_format=lambda x: f"{x:.2f}"))
+    return 0
+
+
 # ---------------------------------------------------------------------------- report / show
 def cmd_report(args) -> int:
     from evoforage.analysis.report import report_rows, group_rows
     from evoforage.store.db import RunStore
 
+    if args.study:
+        from evoforage.analysis.data import open_db, study_table
+
+        table = study_table(open_db(args.db))
+        if not table.empty:
+            order = table[table.task == "large"].sort_values("team_mean", ascending=False)
+            rank = {m: i for i, m in enumerate(order.morphology)}
+            table = table.sort_values(["morphology", "task"], key=lambda col: col.map(
+                rank).fillna(len(rank)) if col.name == "morphology" else col.map(
+                {"small": 0, "medium": 1, "large": 2}).fillna(3))
+        if args.json:
+            _print_json(table.to_dict(orient="records"))
+        else:
+            print("max fitness at the last generation, mean ± std over seeds "
+                  "(morphologies sorted by the large task's team fitness)")
+            print(table.to_string(index=False, float_format=lambda x: f"{x:.2f}"))
+        return 0
     with RunStore(args.db, read_only=True) as store:
         rows = report_rows(store)
     if args.json:
@@ -336,6 +403,8 @@ def build_parser() -> argparse.ArgumentParser:
     rep = sub.add_parser("report", help="one row per run, and means across runs")
     rep.add_argument("--db", default=DEFAULT_DB)
     rep.add_argument("--json", action="store_true")
+    rep.add_argument("--study", action="store_true",
+                     help="the document's Figure 11/12 as a table: morphology x task")
     rep.set_defaults(func=cmd_report)
 
     show = sub.add_parser("show", help="the best tree of a run")
@@ -343,6 +412,14 @@ def build_parser() -> argparse.ArgumentParser:
     show.add_argument("--db", default=DEFAULT_DB)
     show.add_argument("--json", action="store_true")
     show.set_defaults(func=cmd_show)
+
+    sweep = sub.add_parser("sweep", help="a study: a grid of runs into one database (resumable)")
+    sweep.add_argument("study", help="STUDY.yaml")
+    sweep.add_argument("--db", default=DEFAULT_DB)
+    sweep.add_argument("--workers", type=_positive)
+    sweep.add_argument("--json", action="store_true")
+    sweep.add_argument("--quiet", action="store_true")
+    sweep.set_defaults(func=cmd_sweep)
 
     plot = sub.add_parser("plot", help="plots over a run database")
     plot.add_argument("kind", choices=["fitness", "cooperation", "study", "size", "tree"])

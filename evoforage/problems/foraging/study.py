@@ -1,0 +1,96 @@
+"""Studies: a grid of foraging runs (morphologies x tasks x team modes x seeds) in one database.
+
+A study file::
+
+    name: morphology-study
+    morphologies: [1U, 1T, 3U, 3T, 8U, 8T, 4U3T, 4U4T]
+    tasks: [small, medium, large]
+    team_modes: [heterogeneous/individual]      # composition/selection
+    seeds: 10                                    # 1..10, or a list
+    preset: paper
+    gp: {}            # overrides, as in an experiment file
+    teams: {}
+    steps: null
+    robots: null
+    executor: {kind: process}
+
+Sweeping is resumable: a run of the grid that finished is skipped, an unfinished one resumed.
+Runs are matched on their resolved configuration (executor settings aside).
+"""
+
+from __future__ import annotations
+
+import itertools
+import json
+from pathlib import Path
+
+from pydantic import BaseModel, ConfigDict, Field, field_validator
+
+from evoforage.config import ConfigError, load_yaml, validate
+from evoforage.engine.algorithm import GPParams
+from evoforage.problems.foraging.problem import (
+    ExecutorConfig, ForagingExperiment, TeamsConfig, _merge, resolve_experiment,
+)
+
+
+class StudyFile(BaseModel):
+    model_config = ConfigDict(extra="forbid", frozen=True)
+    name: str = "study"
+    morphologies: list[str] = Field(min_length=1)
+    tasks: list[str] = Field(min_length=1)
+    team_modes: list[str] = Field(default_factory=lambda: ["heterogeneous/individual"])
+    seeds: int | list[int] = 1
+    preset: str = "paper"
+    gp: dict = Field(default_factory=dict)
+    teams: dict = Field(default_factory=dict)
+    steps: int | None = Field(None, ge=1)
+    robots: int | None = Field(None, ge=1)
+    executor: dict = Field(default_factory=dict)
+
+    @field_validator("team_modes")
+    @classmethod
+    def _modes(cls, v):
+        for mode in v:
+            parts = mode.split("/")
+            if (len(parts) != 2 or parts[0] not in ("heterogeneous", "homogeneous")
+                    or parts[1] not in ("individual", "team")):
+                raise ValueError(f"team mode {mode!r}: use composition/selection, e.g. "
+                                 "heterogeneous/individual")
+        return v
+
+    @property
+    def seed_list(self) -> list[int]:
+        return list(range(1, self.seeds + 1)) if isinstance(self.seeds, int) else list(self.seeds)
+
+
+def run_key(config: dict) -> str:
+    """What identifies a run of a study: its resolved configuration without the executor."""
+    return json.dumps({k: v for k, v in config.items() if k != "executor"}, sort_keys=True)
+
+
+def load_study(path: str | Path) -> tuple[StudyFile, list[ForagingExperiment]]:
+    """The study and its grid of resolved experiments, all validated before anything runs."""
+    loaded = load_yaml(path)
+    if not isinstance(loaded.data, dict):
+        raise ConfigError(str(path), 1, "", "a study file must be a mapping")
+    study = validate(StudyFile, loaded.data, loaded)
+    base = Path(path).parent
+    experiments = []
+    for morph, task, mode, seed in itertools.product(study.morphologies, study.tasks,
+                                                     study.team_modes, study.seed_list):
+        composition, selection = mode.split("/")
+        morph_spec = str(base / morph) if (base / morph).exists() else morph
+        task_spec = str(base / task) if (base / task).exists() else task
+        try:
+            exp = resolve_experiment(morphology=morph_spec, task=task_spec, preset=study.preset,
+                                     seed=seed, steps=study.steps, robots=study.robots,
+                                     composition=composition, selection=selection)
+        except ConfigError as err:
+            raise ConfigError(str(path), loaded.line_of(("morphologies",)), err.field or "morphologies",
+                              err.message) from None
+        updates = {"gp": validate(GPParams, _merge(exp.gp.model_dump(), study.gp), loaded, ("gp",)),
+                   "teams": validate(TeamsConfig, _merge(exp.teams.model_dump(), study.teams),
+                                     loaded, ("teams",)),
+                   "executor": validate(ExecutorConfig, study.executor, loaded, ("executor",))}
+        experiments.append(exp.model_copy(update=updates))
+    return study, experiments
