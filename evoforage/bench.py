@@ -74,6 +74,7 @@ def bench_task(task: dict) -> dict:
 
     out = evaluate_team(task)
     out["peak_rss_mb"] = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024.0
+    out["pid"] = os.getpid()
     return out
 
 
@@ -90,7 +91,7 @@ def _evaluation_tasks(morphology: str, task: str, robots: int, steps: int, count
 def evaluation_rates(morphology, task, robots, steps, workers, seed, step_limit) -> dict:
     from evoforage.engine.evaluators import ProcessExecutor, SerialExecutor
 
-    per_worker = 3
+    per_worker = 4
     tasks = _evaluation_tasks(morphology, task, robots, steps, per_worker * workers, seed)
     scale = step_limit / steps  # evaluations of the full step limit, worst case
 
@@ -101,7 +102,12 @@ def evaluation_rates(morphology, task, robots, steps, workers, seed, step_limit)
     serial_s = (time.perf_counter() - start) / per_worker * scale
 
     with ProcessExecutor(workers) as pool:
-        pool.map(bench_task, tasks[:workers])  # start the workers, JIT caches loaded
+        # start every worker and load its compiled kernels before timing
+        warmed: set[int] = set()
+        for _ in range(20):
+            warmed |= {o.value["pid"] for o in pool.map(bench_task, tasks[:2 * workers]) if o.ok}
+            if len(warmed) >= workers:
+                break
         start = time.perf_counter()
         outcomes = pool.map(bench_task, tasks)
         parallel_s = (time.perf_counter() - start) / len(tasks) * scale

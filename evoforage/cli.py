@@ -18,18 +18,7 @@ from evoforage.store.db import StoreError
 DEFAULT_DB = "runs/evoforage.db"
 
 
-def _fmt(x, digits=2):
-    return "-" if x is None or (isinstance(x, float) and math.isnan(x)) else f"{x:.{digits}f}"
-
-
-def _json_default(x):
-    if isinstance(x, float) and math.isnan(x):
-        return None
-    raise TypeError(type(x))
-
-
-def _print_json(obj) -> None:
-    print(json.dumps(obj, default=_json_default, allow_nan=False, indent=2))
+from evoforage.progress import fmt as _fmt, print_json as _print_json  # noqa: E402
 
 
 # ---------------------------------------------------------------------------- simulate
@@ -121,6 +110,7 @@ def cmd_simulate(args) -> int:
 # ---------------------------------------------------------------------------- evolve
 def cmd_evolve(args) -> int:
     from evoforage.driver import check_resumable
+    from evoforage.progress import evolve_with_progress, print_run_summary
     from evoforage.problems.foraging.problem import (ForagingExperiment, ForagingProblem,
                                                      resolve_experiment)
     from evoforage.store.db import RunStore
@@ -155,57 +145,6 @@ def cmd_evolve(args) -> int:
     return 0
 
 
-def evolve_with_progress(problem, params, store, run_id: int, executor, *, seed: int,
-                         resume: bool, quiet: bool):
-    """Run a problem's evolution into the store behind a rich progress bar (on stderr)."""
-    from rich.console import Console
-    from rich.progress import (BarColumn, MofNCompleteColumn, Progress, TextColumn,
-                               TimeElapsedColumn)
-
-    from evoforage.driver import evolve_into_store
-    from evoforage.engine.evaluators import make_executor
-
-    better = (lambda a, b: a < b) if problem.direction == "min" else (lambda a, b: a > b)
-    per_gen = problem.tasks_per_generation(params.population)
-    best = {"ind": None, "team": None}
-    columns = [TextColumn("[bold]{task.description}"), BarColumn(), MofNCompleteColumn(),
-               TimeElapsedColumn(), TextColumn("{task.fields[best]}")]
-    done_before = store.run(run_id)["generations_done"]
-    with make_executor(*executor) as ex, \
-            Progress(*columns, console=Console(stderr=True), disable=quiet) as progress:
-        gen_bar = progress.add_task("generations", total=params.generations,
-                                    completed=done_before, best="")
-        eval_bar = progress.add_task("evaluations", total=per_gen, best="")
-
-        def on_evaluated(n):
-            progress.advance(eval_bar, n)
-
-        def on_generation(gen, summary):
-            for key, col in (("ind", "best_individual_fitness"), ("team", "best_team_fitness")):
-                v = summary.get(col)
-                if v is not None and not math.isnan(v) and (best[key] is None or better(v, best[key])):
-                    best[key] = v
-            progress.update(gen_bar, completed=gen + 1,
-                            best=f"best team {_fmt(best['team'])}  individual {_fmt(best['ind'])}")
-            progress.reset(eval_bar, total=per_gen)
-
-        return evolve_into_store(problem, params, store, run_id, ex, seed=seed, resume=resume,
-                                 on_generation=on_generation, on_evaluated=on_evaluated)
-
-
-def print_run_summary(summary, title: str, generations: int, as_json: bool) -> None:
-    if as_json:
-        _print_json(summary.to_dict())
-        return
-    print(f"run {summary.run_id}: {title}")
-    print(f"  generations done      {summary.generations_done}/{generations} ({summary.status})")
-    print(f"  best team fitness     {_fmt(summary.best_team_fitness)}")
-    print(f"  best individual       {_fmt(summary.best_individual_fitness)}")
-    print(f"  wall time             {summary.wall_seconds:.1f} s")
-    print(f"  data                  {summary.db_path}  (evoforage report --db {summary.db_path};"
-          f" evoforage show {summary.run_id} --db {summary.db_path})")
-
-
 def create_foraging_run(store, exp) -> int:
     from evoforage.driver import package_versions
 
@@ -222,6 +161,7 @@ def cmd_sweep(args) -> int:
     from evoforage.driver import summarise_run
     from evoforage.problems.foraging.problem import ForagingProblem
     from evoforage.problems.foraging.study import load_study, run_key
+    from evoforage.progress import evolve_with_progress
     from evoforage.store.db import RunStore
 
     study, experiments = load_study(args.study)  # the whole grid is validated first

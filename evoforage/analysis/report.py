@@ -23,8 +23,7 @@ def report_rows(store: RunStore) -> list[dict]:
             return pick(vals) if vals else None
 
         final = gens[-1] if gens else {}
-        team_mode = (f"{run['team_composition']}/{run['selection_level']}"
-                     if run["team_composition"] else None)
+        team_mode = "/".join(x for x in (run["team_composition"], run["selection_level"]) if x) or None
         rows.append({"run_id": run["run_id"], "problem": run["problem"],
                      "morphology": run["morphology"], "task": run["task"],
                      "team_mode": team_mode, "preset": run["preset"], "seed": run["seed"],

@@ -48,8 +48,8 @@ def register(subparsers: Any) -> argparse.ArgumentParser:
     p = subparsers.add_parser(
         "bounty", help="bounty-hunting task allocation (SPEC B)",
         description="Bounty-hunting task-allocation simulator (SPEC section B).")
-    sub = p.add_subparsers(dest="bounty_command", metavar="{run,table}")
-    p.set_defaults(func=_no_subcommand, _bounty_parser=p)
+    sub = p.add_subparsers(dest="bounty_command", metavar="{run,table,evolve}")
+    p.set_defaults(func=_no_subcommand)
 
     r = sub.add_parser("run", help="run one method in one experiment over seeds")
     r.add_argument("--method", default=None,
@@ -65,6 +65,8 @@ def register(subparsers: Any) -> argparse.ArgumentParser:
     r.add_argument("--original", action="store_true",
                    help="original simulator's variants where it differs from the document")
     r.add_argument("--json", action="store_true", help="print one JSON object")
+    r.add_argument("--db", default=None,
+                   help="run database for run:RUN_ID methods (default runs/evoforage.db)")
     r.set_defaults(func=cmd_run)
 
     t = sub.add_parser("table", help="document-style tables (and plots) over seeds")
@@ -82,13 +84,65 @@ def register(subparsers: Any) -> argparse.ArgumentParser:
     t.add_argument("--json", action="store_true", help="print one JSON object")
     t.add_argument("--plot", default=None, metavar="PNG",
                    help="total bounty over time, one panel per experiment")
+    t.add_argument("--db", default=None, help="run database for run:RUN_ID methods")
     t.set_defaults(func=cmd_table)
+
+    e = sub.add_parser("evolve", help="evolve an allocation policy with the typed GP engine")
+    e.add_argument("--experiments", default="static", help="comma-separated (default static)")
+    e.add_argument("--preset", choices=["smoke", "quick", "paper"], default=None)
+    e.add_argument("--steps", type=int, default=None, help="horizon of each evaluation")
+    e.add_argument("--seeds", type=int, default=None, help="worlds per experiment")
+    e.add_argument("--seed", type=int, default=None)
+    e.add_argument("--pop", type=int, default=None)
+    e.add_argument("--gens", type=int, default=None)
+    e.add_argument("--executor", choices=["serial", "process", "dask"], default=None)
+    e.add_argument("--workers", type=int, default=None)
+    e.add_argument("--db", default="runs/evoforage.db")
+    e.add_argument("--resume", type=int, default=None, metavar="RUN_ID")
+    e.add_argument("--json", action="store_true")
+    e.add_argument("--quiet", action="store_true")
+    e.set_defaults(func=cmd_evolve)
     return p
 
 
+def cmd_evolve(args: argparse.Namespace) -> int:
+    """``evoforage bounty evolve``: GP-evolved allocation policies into the run store."""
+    from evoforage.config import ConfigError
+    from evoforage.driver import check_resumable, package_versions
+    from evoforage.progress import evolve_with_progress, print_run_summary
+    from evoforage.store.db import RunStore, StoreError
+
+    from .problem import BountyExperiment, BountyProblem, resolve_bounty_experiment
+
+    try:
+        if args.resume is not None:
+            store = RunStore(args.db)
+            exp = BountyExperiment.from_stored(check_resumable(store, args.resume)["config"])
+            run_id = args.resume
+        else:
+            exp = resolve_bounty_experiment(
+                preset=args.preset, experiments=[_experiment(x) for x in _split(args.experiments)],
+                seed=args.seed, steps=args.steps, seeds=args.seeds, population=args.pop,
+                generations=args.gens, executor=args.executor, workers=args.workers)
+            store = RunStore(args.db)
+            run_id = store.create_run(problem="bounty", config=exp.stored_config(), seed=exp.seed,
+                                      generations=exp.gp.generations, versions=package_versions(),
+                                      task=",".join(exp.experiments), team_composition="shared",
+                                      preset=exp.preset)
+    except (ConfigError, StoreError, _BadInput) as err:
+        return _fail(str(err))
+    summary = evolve_with_progress(BountyProblem(exp), exp.gp, store, run_id,
+                                   (exp.executor, exp.workers, None), seed=exp.seed,
+                                   resume=args.resume is not None, quiet=args.quiet)
+    store.close()
+    print_run_summary(summary, f"bounty policy for {', '.join(exp.experiments)} "
+                      f"(lower total bounty is better), seed {exp.seed}",
+                      exp.gp.generations, args.json)
+    return 0
+
+
 def _no_subcommand(args: argparse.Namespace) -> int:
-    args._bounty_parser.print_usage(sys.stderr)
-    print("evoforage bounty: choose a subcommand: run or table", file=sys.stderr)
+    print("evoforage bounty: error: choose a subcommand: run or table", file=sys.stderr)
     return 2
 
 
@@ -134,8 +188,15 @@ def _split(text: str) -> list[str]:
     return [x for x in (p.strip() for p in text.split(",")) if x]
 
 
+def _use_db(args: argparse.Namespace) -> None:
+    """run:RUN_ID methods read this database (workers inherit it through the environment)."""
+    if getattr(args, "db", None):
+        os.environ["EVOFORAGE_DB"] = args.db
+
+
 def cmd_run(args: argparse.Namespace) -> int:
     """``evoforage bounty run``."""
+    _use_db(args)
     try:
         _check_common(args)
         experiment = _experiment(args.experiment)
@@ -170,6 +231,7 @@ def cmd_run(args: argparse.Namespace) -> int:
 
 def cmd_table(args: argparse.Namespace) -> int:
     """``evoforage bounty table``."""
+    _use_db(args)
     try:
         _check_common(args)
         experiments = [_experiment(e) for e in _split(args.experiments)]

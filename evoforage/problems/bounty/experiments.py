@@ -23,7 +23,6 @@
 
 from __future__ import annotations
 
-from dataclasses import replace
 from typing import Any
 
 from .simulator import BountyConfig, corner_ring

@@ -173,6 +173,15 @@ ALL_METHODS = TABLE_METHODS + ("greedy-expected", "simple-abandon", "complex-aba
 METHOD_RESOLVERS: dict[str, Callable[[str], MethodSpec]] = {}
 
 
+def _resolve_run(spec: str) -> MethodSpec:
+    from .problem import run_method  # the GP side; imported only when a run is named
+
+    return run_method(spec)
+
+
+METHOD_RESOLVERS["run"] = _resolve_run
+
+
 class UnknownMethod(ValueError):
     pass
 

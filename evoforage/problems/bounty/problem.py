@@ -152,6 +152,31 @@ def policy_method(tree_text: str, max_depth: int = 7, name: str = "evolved"):
     return scored(score, name=name)
 
 
+def run_method(spec: str):
+    """``RUN_ID`` or ``RUN_ID@DB``: the best evolved policy of a bounty run, as a method.
+
+    The database defaults to ``$EVOFORAGE_DB`` or ``runs/evoforage.db``.
+    """
+    import os
+
+    from evoforage.problems.bounty.methods import UnknownMethod
+    from evoforage.store.db import RunStore, StoreError
+
+    run_text, _, db = spec.partition("@")
+    db = db or os.environ.get("EVOFORAGE_DB", "runs/evoforage.db")
+    try:
+        run_id = int(run_text)
+        with RunStore(db, read_only=True) as store:
+            run = store.run(run_id)
+            best = store.best_individual(run_id)
+    except (ValueError, StoreError) as err:
+        raise UnknownMethod(f"run:{spec}: {err}") from None
+    if run["problem"] != "bounty" or best is None:
+        raise UnknownMethod(f"run:{spec}: not a bounty run with an evaluated policy")
+    max_depth = run["config"].get("gp", {}).get("max_depth", 7)
+    return policy_method(best["tree"], max_depth, name=f"run:{run_id}")
+
+
 def evaluate_policy(task: dict) -> dict:
     """One seed of one experiment with the evolved policy; plain data in and out."""
     from evoforage.problems.bounty.experiments import make_experiment

@@ -70,8 +70,8 @@ PRESETS: dict[str, dict] = {
     "smoke": {"gp": {"population": 20, "generations": 3}, "teams": {"shuffles": 1, "episodes": 1},
               "steps": 300, "robots": 10},
     # the Quickstart: a few minutes, enough to see fitness rise
-    "quick": {"gp": {"population": 60, "generations": 12}, "teams": {"shuffles": 1, "episodes": 2},
-              "steps": 2000, "robots": 20},
+    "quick": {"gp": {"population": 100, "generations": 20}, "teams": {"shuffles": 1, "episodes": 2},
+              "steps": 3000, "robots": 20},
     # the document's parameters
     "paper": {"gp": {}, "teams": {}, "steps": None, "robots": None},
 }
