@@ -23,12 +23,12 @@ import os
 import resource
 import time
 
-import numpy as np
-
 PAPER_EVALUATIONS = 70 * 3 * 35 * 3  # generations x shuffles x teams of 20 from 700 x episodes
 
 
 def _random_team(pset, robots: int, seed: int) -> list[str]:
+    import numpy as np
+
     from evoforage.engine.trees import ramped_half_and_half
 
     return [str(t) for t in ramped_half_and_half(pset, np.random.default_rng(seed), robots, 2, 5)]
@@ -47,6 +47,8 @@ def _world_and_team(morphology: str, task: str, robots: int, steps: int, seed: i
 
 
 def physics_us_per_step(world, seed: int, steps: int) -> float:
+    import numpy as np
+
     world.reset(seed)
     drives = np.tile([1.0, 0.8], (world.n_robots, 1))  # wide circles: robots meet and push
     world.step(drives)  # sets the control bodies' velocities once

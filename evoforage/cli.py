@@ -12,8 +12,7 @@ import math
 import sys
 from pathlib import Path
 
-from evoforage.config import ConfigError
-from evoforage.store.db import StoreError
+from evoforage.errors import ConfigError, StoreError
 
 DEFAULT_DB = "runs/evoforage.db"
 

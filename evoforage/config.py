@@ -20,16 +20,11 @@ from typing import Any, TypeVar
 import yaml
 from pydantic import BaseModel, ValidationError
 
+from evoforage.errors import ConfigError
+
+__all__ = ["ConfigError", "LoadedYaml", "load_yaml", "load_yaml_text", "validate"]
+
 ModelT = TypeVar("ModelT", bound=BaseModel)
-
-
-class ConfigError(ValueError):
-    """A configuration file (or value) is invalid. ``str(err)`` is the user-facing message."""
-
-    def __init__(self, source: str, line: int | None, field: str, message: str):
-        self.source, self.line, self.field, self.message = source, line, field, message
-        where = f"{source}:{line}" if line is not None else source
-        super().__init__(f"{where}: {field}: {message}" if field else f"{where}: {message}")
 
 
 class LoadedYaml:

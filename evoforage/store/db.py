@@ -20,6 +20,10 @@ import sqlite3
 import time
 from pathlib import Path
 
+from evoforage.errors import StoreError
+
+__all__ = ["RunStore", "StoreError"]
+
 SCHEMA_VERSION = 1
 
 SCHEMA = """
@@ -95,8 +99,6 @@ CREATE TABLE IF NOT EXISTS checkpoints (
 """
 
 
-class StoreError(RuntimeError):
-    pass
 
 
 def _num(x):
