@@ -94,27 +94,42 @@ def drive_towards_bearing(bearing: np.ndarray) -> np.ndarray:
 
 
 @njit(cache=True)
-def actuate(drives, robot_angle, carrying, lo, hi, max_speed, turn_scale, target_direction,
-            ctrl):
-    """Control-body velocities (vx, vy, omega) from wheel drives, into ``ctrl`` (N, 3).
+def actuate(drives, records, carrying, lo, hi, max_speed, turn_scale, target_direction, vel):
+    """Body velocities to write back (N_bodies, 3): every body's current (vx, vy, omega),
+    except the control bodies (rows n..2n), which get the wheel commands.
 
     Robots carrying a resource ignore their drives: the pickup heuristic makes the load head
     straight for the target area. Welded robots face every way, so this is modelled as the
     robot's full drive force pointing at the target, without turning the load.
     """
+    n = drives.shape[0]
+    for b in range(records.shape[0]):
+        vel[b, 0], vel[b, 1], vel[b, 2] = records[b, 3], records[b, 4], records[b, 5]
     tx, ty = math.cos(target_direction), math.sin(target_direction)
-    for i in range(drives.shape[0]):
+    for i in range(n):
+        c = n + i
         if carrying[i] >= 0:
-            ctrl[i, 0] = max_speed * tx
-            ctrl[i, 1] = max_speed * ty
-            ctrl[i, 2] = 0.0
+            vel[c, 0], vel[c, 1], vel[c, 2] = max_speed * tx, max_speed * ty, 0.0
             continue
         left = min(max(drives[i, 0], lo), hi)
         right = min(max(drives[i, 1], lo), hi)
         speed = 0.5 * (left + right) * max_speed
-        ctrl[i, 0] = speed * math.cos(robot_angle[i])
-        ctrl[i, 1] = speed * math.sin(robot_angle[i])
-        ctrl[i, 2] = (right - left) * max_speed * turn_scale
+        angle = records[i, 0]
+        vel[c, 0] = speed * math.cos(angle)
+        vel[c, 1] = speed * math.sin(angle)
+        vel[c, 2] = (right - left) * max_speed * turn_scale
+
+
+@njit(cache=True)
+def refresh_records(raw, records, first_box, box_half, corners):
+    """Copy the batch read (flat [angle, x, y, vx, vy, omega] per body) into ``records`` and
+    recompute the resources' corners from it."""
+    rows = records.shape[0]
+    for b in range(rows):
+        for k in range(6):
+            records[b, k] = raw[6 * b + k]
+    boxes = records[first_box:first_box + box_half.shape[0]]
+    box_corners_into(boxes[:, 1:3], boxes[:, 0], box_half, corners)
 
 
 class ForagingWorld:
@@ -265,6 +280,7 @@ class ForagingWorld:
         rows = len(self._read_buffer.float_buf()) // (6 * 8)
         self._records = np.zeros((rows, 6))
         self._velocities = np.zeros((rows, 3))
+        self._turn_scale = 1.0 / (2 * p.wheel_offset * p.robot_radius)
         self.robot_angle = self._records[:n, 0]
         self.robot_pos = self._records[:n, 1:3]
         self.box_angle = self._records[2 * n:2 * n + m, 0]
@@ -289,8 +305,8 @@ class ForagingWorld:
         buf = self._read_buffer
         buf.clear()
         pbatch.get_space_bodies(self.space, self._read_fields, buf)
-        self._records[:] = np.frombuffer(buf.float_buf(), dtype=np.float64).reshape(-1, 6)
-        box_corners_into(self.box_pos, self.box_angle, self.box_half, self.box_corners)
+        refresh_records(np.frombuffer(buf.float_buf(), dtype=np.float64), self._records,
+                        2 * self.n_robots, self.box_half, self.box_corners)
 
     def sense(self) -> np.ndarray:
         """All GP inputs of all robots: shape (robots, inputs, 4), see READING_COLUMNS.
@@ -311,12 +327,10 @@ class ForagingWorld:
         """Advance one step. ``drives`` (robots, 2) are the controllers' wheel commands;
         robots carrying a resource follow the pickup heuristic instead."""
         p = self.params
-        n = self.n_robots
         vel = self._velocities
-        vel[:] = self._records[:, 3:6]
-        actuate(np.asarray(drives, dtype=np.float64), self.robot_angle, self.attached_to,
-                p.drive_range[0], p.drive_range[1], p.max_wheel_speed,
-                1.0 / (2 * p.wheel_offset * p.robot_radius), self.target_direction, vel[n:2 * n])
+        actuate(np.asarray(drives, dtype=np.float64), self._records, self.attached_to,
+                p.drive_range[0], p.drive_range[1], p.max_wheel_speed, self._turn_scale,
+                self.target_direction, vel)
         self._write_buffer.set_float_buf(vel.ravel())
         pbatch.set_space_bodies(self.space, self._write_fields, self._write_buffer)
         self.space.step(p.dt)
