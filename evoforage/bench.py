@@ -46,26 +46,31 @@ def _world_and_team(morphology: str, task: str, robots: int, steps: int, seed: i
     return ForagingWorld(task_cfg, morph), controller, morph, task_cfg
 
 
-def physics_us_per_step(world, seed: int, steps: int) -> float:
+def physics_us_per_step(world, seed: int, steps: int, repeats: int = 3) -> float:
+    """The fastest of ``repeats`` runs: the floor, with as little of the machine's noise."""
     import numpy as np
 
-    world.reset(seed)
-    drives = np.tile([1.0, 0.8], (world.n_robots, 1))  # wide circles: robots meet and push
-    world.step(drives)  # sets the control bodies' velocities once
-    dt = world.params.dt
-    space = world.space
-    start = time.perf_counter()
-    for _ in range(steps):
-        space.step(dt)
-    return (time.perf_counter() - start) / steps * 1e6
+    best = math.inf
+    for _ in range(repeats):
+        world.reset(seed)
+        drives = np.tile([1.0, 0.8], (world.n_robots, 1))  # wide circles: robots meet and push
+        world.step(drives)  # sets the control bodies' velocities once
+        dt = world.params.dt
+        space = world.space
+        start = time.perf_counter()
+        for _ in range(steps):
+            space.step(dt)
+        best = min(best, (time.perf_counter() - start) / steps * 1e6)
+    return best
 
 
-def episode_us_per_step(world, controller, seed: int, repeats: int = 2) -> float:
+def episode_us_per_step(world, controller, seed: int, repeats: int = 3) -> float:
+    """The fastest of ``repeats`` identical episodes (same seed, so the same work)."""
     world.run_episode(controller, seed=seed, steps=20)  # JIT and caches warm
     best = math.inf
-    for r in range(repeats):
+    for _ in range(repeats):
         start = time.perf_counter()
-        result = world.run_episode(controller, seed=seed + r)
+        result = world.run_episode(controller, seed=seed)
         best = min(best, (time.perf_counter() - start) / result.steps * 1e6)
     return best
 

@@ -41,7 +41,7 @@ class PhysicsConfig(Strict):
     so that k robots (5 N each) move a resource needing k but k - 1 cannot (see README)."""
 
     dt: float = Field(0.1, gt=0, description="seconds per step (original: 0.1)")
-    iterations: int = Field(10, ge=1)
+    iterations: int = Field(6, ge=1, description="solver iterations (the original: 6)")
     robot_radius: float = Field(0.15, gt=0)
     robot_mass: float = Field(0.7, gt=0)
     wheel_offset: float = Field(0.75, gt=0, le=1, description="fraction of the radius")

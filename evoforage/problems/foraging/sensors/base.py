@@ -47,6 +47,8 @@ import keyword
 
 from pydantic import BaseModel, ConfigDict, Field, field_validator
 
+from evoforage.problems.foraging.geometry import cone_readings
+
 if TYPE_CHECKING:  # pragma: no cover
     from evoforage.problems.foraging.world import ForagingWorld, WorldState
 
@@ -148,8 +150,6 @@ class ConeSensor(Sensor):
         self._kind = np.empty((0, self.n_mounts), dtype=np.int64)
 
     def measure(self, state, out):
-        from evoforage.problems.foraging.geometry import cone_readings
-
         n = state.robot_pos.shape[0]
         if self._dist.shape[0] != n:
             self._dist = np.empty((n, self.n_mounts))
