@@ -82,44 +82,63 @@ class ProcessExecutor(SerialExecutor):
         return self._pool
 
     def map(self, fn, tasks, on_done=None) -> list[Outcome]:
+        """All tasks in parallel; then the ones that raised, once more in parallel; then the
+        ones caught in a worker's death, one at a time, so that only a task that kills its
+        worker twice is recorded as failed and its innocent neighbours are not."""
         outcomes: list[Outcome | None] = [None] * len(tasks)
         attempts = [0] * len(tasks)
-        todo = list(range(len(tasks)))
-        while todo:
-            retry: list[int] = []
-            futures = {}
-            pool = self._ensure_pool()
-            for i in todo:
+
+        def finish(i, ok, value):
+            outcomes[i] = Outcome(ok, value if ok else None, None if ok else value, attempts[i])
+            if on_done:
+                on_done(1)
+
+        raised, victims = self._parallel(fn, tasks, range(len(tasks)), attempts, finish)
+        _, more_victims = self._parallel(fn, tasks, raised, attempts, finish, final=True)
+        for i in sorted(victims + more_victims):
+            while outcomes[i] is None:
                 attempts[i] += 1
                 try:
-                    futures[pool.submit(call_safely, fn, tasks[i])] = i
-                except BrokenProcessPool:
-                    retry.append(i)
-            for fut in as_completed(futures):
-                i = futures[fut]
-                try:
-                    ok, value = fut.result()
+                    ok, value = self._ensure_pool().submit(call_safely, fn, tasks[i]).result()
                 except BrokenProcessPool as err:
-                    # every task in flight fails with the pool; each gets its second try
+                    self._discard_pool()
                     ok, value = False, f"worker process died: {err}"
-                if not ok and attempts[i] < 2:
-                    retry.append(i)
-                    continue
-                outcomes[i] = Outcome(ok, value if ok else None, None if ok else value, attempts[i])
-                if on_done:
-                    on_done(1)
-            if getattr(pool, "_broken", False):
-                pool.shutdown(wait=False, cancel_futures=True)
-                self._pool = None
-            todo = []
-            for i in sorted(retry):
-                if attempts[i] < 2:
-                    todo.append(i)
-                    continue
-                outcomes[i] = Outcome(False, None, "could not submit: worker pool broken", attempts[i])
-                if on_done:
-                    on_done(1)
+                if ok or attempts[i] >= 2:
+                    finish(i, ok, value)
         return outcomes  # type: ignore[return-value]
+
+    def _parallel(self, fn, tasks, indices, attempts, finish, final=False):
+        """One parallel round. Returns (raised, caught in a broken pool) still to retry."""
+        raised, victims = [], []
+        futures = {}
+        pool = self._ensure_pool()
+        for i in indices:
+            attempts[i] += 1
+            try:
+                futures[pool.submit(call_safely, fn, tasks[i])] = i
+            except BrokenProcessPool:
+                attempts[i] -= 1
+                victims.append(i)
+        for fut in as_completed(futures):
+            i = futures[fut]
+            try:
+                ok, value = fut.result()
+            except BrokenProcessPool:
+                attempts[i] -= 1  # not this task's fault, as far as we know yet
+                victims.append(i)
+                continue
+            if ok or final:
+                finish(i, ok, value)
+            else:
+                raised.append(i)
+        if getattr(pool, "_broken", False):
+            self._discard_pool()
+        return raised, victims
+
+    def _discard_pool(self):
+        if self._pool is not None:
+            self._pool.shutdown(wait=False, cancel_futures=True)
+            self._pool = None
 
     def close(self):
         if self._pool is not None:

@@ -112,3 +112,26 @@ def test_gp_params_validation():
         GPParams(crossover=0.95, mutation=0.1)
     with pytest.raises(ValueError):
         GPParams(init_max_depth=9, max_depth=7)
+
+
+def test_a_worker_that_dies_is_retried_then_recorded_and_spares_the_others():
+    from tests.engine.toy import crash_or_square
+
+    tasks = [{"x": i, "crash": i == 3} for i in range(8)]
+    with ProcessExecutor(2) as ex:
+        outcomes = ex.map(crash_or_square, tasks)
+        assert [o.ok for o in outcomes] == [i != 3 for i in range(8)]
+        assert [o.value for o in outcomes if o.ok] == [i * i for i in range(8) if i != 3]
+        assert "worker process died" in outcomes[3].error and outcomes[3].attempts == 2
+        # the pool is usable afterwards
+        assert [o.value for o in ex.map(crash_or_square, [{"x": 5}])] == [25]
+
+
+def test_raising_evaluations_are_retried_once_in_the_process_pool():
+    problem = ToyProblem(fail_every=4)
+    state = initial_state(problem, PARAMS, 1)
+    with ProcessExecutor(2) as ex:
+        record = next(run_generations(problem, PARAMS, state, ex))
+    failed = [o for o in record.outcomes if not o.ok]
+    assert len(failed) == PARAMS.population // 4
+    assert all(o.attempts == 2 and "deliberate failure" in o.error for o in failed)

@@ -59,3 +59,12 @@ class ToyProblem:
         for ind, out in zip(population, outcomes):
             ind.fitness = out.value["error"] if out.ok else math.nan
         return {"evaluations": [], "failed_evaluations": sum(not o.ok for o in outcomes)}
+
+
+def crash_or_square(task):
+    """Kills its worker process outright when asked to (a segfault stand-in)."""
+    import os
+
+    if task.get("crash"):
+        os._exit(3)
+    return task["x"] ** 2
