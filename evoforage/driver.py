@@ -62,11 +62,8 @@ def _write(store: RunStore, run_id: int, record: GenerationRecord, wall: float) 
                "failed_evaluations": rec.get("failed_evaluations", 0)}
     individuals = [(ind.index, tree_text(ind), ind.fitness, ind.size, ind.height, ind.origin,
                     list(ind.parents)) for ind in record.population]
-    evaluations = [(i, seed, members, team, indiv, coll, ko, steps, failed, error)
-                   for (i, seed, members, team, indiv, coll, ko, steps, failed, error)
-                   in rec.get("evaluations", [])]
-    store.write_generation(run_id, record.generation, summary, individuals, evaluations,
-                           record.checkpoint, wall)
+    store.write_generation(run_id, record.generation, summary, individuals,
+                           rec.get("evaluations", []), record.checkpoint, wall)
     return summary
 
 
@@ -75,16 +72,12 @@ def evolve_into_store(problem, params: GPParams, store: RunStore, run_id: int, e
                       on_generation: Callable[[int, dict], None] | None = None,
                       on_evaluated: Callable[[int], None] | None = None) -> RunSummary:
     """Run (or continue) ``run_id`` to its last generation; returns the run's summary."""
-    if resume:
-        checkpoint = store.checkpoint(run_id)
-        if checkpoint is None:
-            state, resumed = initial_state(problem, params, seed), False
-        else:
-            state, resumed = state_from_checkpoint(checkpoint, problem), True
-    else:
+    checkpoint = store.checkpoint(run_id) if resume else None
+    if checkpoint is None:  # a new run, or one killed before its first generation finished
         state, resumed = initial_state(problem, params, seed), False
+    else:
+        state, resumed = state_from_checkpoint(checkpoint, problem), True
     store.set_status(run_id, "running")
-    best_team = None
     try:
         started = time.perf_counter()
         for record in run_generations(problem, params, state, executor, resumed=resumed,

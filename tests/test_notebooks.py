@@ -1,6 +1,5 @@
 """Every notebook runs top to bottom against a database made by a smoke evolution."""
 
-import os
 from pathlib import Path
 
 import pytest

@@ -8,7 +8,8 @@ A *problem* gives the engine four things and the engine asks for nothing else:
 * ``assign(population, tasks, outcomes)``: sets each individual's fitness (``nan`` when all its
   evaluations failed) and returns per-generation records for the store;
 
-plus ``direction``, ``"max"`` or ``"min"``.
+plus ``direction``, ``"max"`` or ``"min"``, and ``tasks_per_generation(population_size)`` for
+progress reporting.
 
 Usage::
 
@@ -66,6 +67,8 @@ class Problem(Protocol):
                    rng: np.random.Generator) -> list: ...
 
     def assign(self, population: list[Individual], tasks: list, outcomes: list) -> dict: ...
+
+    def tasks_per_generation(self, population_size: int) -> int: ...
 
     evaluate: Callable
 

@@ -1,6 +1,5 @@
 import numpy as np
 import pytest
-from deap import gp
 
 from evoforage.engine.psets import PrimitiveSetError, TypedPrimitiveSet
 from evoforage.engine.trees import (
