@@ -55,3 +55,31 @@ def test_bad_experiment_name_is_exit_2(tmp_path, capsys):
     assert main(["bounty", "evolve", "--experiments", "nowhere", "--db", str(tmp_path / "x.db")]) == 2
     assert "nowhere" in capsys.readouterr().err
     assert not (tmp_path / "x.db").exists()
+
+
+def test_per_agent_policies_hold_one_tree_per_agent(tmp_path, capsys):
+    db = tmp_path / "p.db"
+    assert main(["bounty", "evolve", "--preset", "smoke", "--policies", "per-agent",
+                 "--executor", "serial", "--db", str(db), "--json", "--quiet"]) == 0
+    run_id = json.loads(capsys.readouterr().out)["run_id"]
+    conn = sqlite3.connect(db)
+    assert conn.execute("SELECT team_composition FROM runs").fetchone()[0] == "per-agent"
+    trees = json.loads(conn.execute("SELECT tree FROM individuals LIMIT 1").fetchone()[0])
+    assert len(trees) == 4  # static: four agents, one tree each
+    assert main(["bounty", "run", "--method", f"run:{run_id}", "--db", str(db),
+                 "--steps", "1000", "--json"]) == 0
+
+
+def test_per_agent_scorer_sees_which_agent_decides():
+    from evoforage.problems.bounty.experiments import make_experiment
+    from evoforage.problems.bounty.problem import policy_method
+    from evoforage.problems.bounty.simulator import simulate
+
+    cfg = make_experiment("static", steps=3000)
+    # agent 0 plays Simple, the others always take the nearest task: not Simple as a whole
+    mixed = simulate(cfg, policy_method(["div(mul(B, P), T)", "sub(0.0, D)", "sub(0.0, D)",
+                                         "sub(0.0, D)"]), seed=2)
+    same = simulate(cfg, policy_method(["div(mul(B, P), T)"] * 4), seed=2)
+    simple = simulate(cfg, "simple", seed=2)
+    assert same.mean_total_bounty == simple.mean_total_bounty
+    assert mixed.mean_total_bounty != simple.mean_total_bounty

@@ -246,7 +246,7 @@ def test_scored_features_and_scalar_callable():
     cfg = BountyConfig(n_classes=3, task_centres=((5, 0), (20, 0), (40, 0)), spawn_sigma=0.0,
                        homes=((0, 0),), steps=30)
     r = simulate(cfg, scored(score), seed=0)
-    assert set(seen[0]) == set(FEATURES)
+    assert set(seen[0]) == set(FEATURES) | {"agent"}  # and which agent decides
     assert seen[0]["bounty"].tolist() == [100.0, 100.0, 100.0]
     assert seen[0]["dist"].tolist() == [5.0, 20.0, 40.0]
     assert seen[0]["committed"].tolist() == [0.0, 0.0, 0.0]

@@ -97,6 +97,8 @@ def register(subparsers: Any) -> argparse.ArgumentParser:
     e.add_argument("--gens", type=int, default=None)
     e.add_argument("--executor", choices=["serial", "process", "dask"], default=None)
     e.add_argument("--workers", type=int, default=None)
+    e.add_argument("--policies", choices=["shared", "per-agent"], default=None,
+                   help="one policy for all agents (default) or one per agent")
     e.add_argument("--db", default="runs/evoforage.db")
     e.add_argument("--resume", type=int, default=None, metavar="RUN_ID")
     e.add_argument("--json", action="store_true")
@@ -123,11 +125,12 @@ def cmd_evolve(args: argparse.Namespace) -> int:
             exp = resolve_bounty_experiment(
                 preset=args.preset, experiments=[_experiment(x) for x in _split(args.experiments)],
                 seed=args.seed, steps=args.steps, seeds=args.seeds, population=args.pop,
-                generations=args.gens, executor=args.executor, workers=args.workers)
+                generations=args.gens, executor=args.executor, workers=args.workers,
+                policies=args.policies)
             store = RunStore(args.db)
             run_id = store.create_run(problem="bounty", config=exp.stored_config(), seed=exp.seed,
                                       generations=exp.gp.generations, versions=package_versions(),
-                                      task=",".join(exp.experiments), team_composition="shared",
+                                      task=",".join(exp.experiments), team_composition=exp.policies,
                                       preset=exp.preset)
     except (ConfigError, StoreError, _BadInput) as err:
         return _fail(str(err))

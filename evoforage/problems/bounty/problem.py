@@ -9,6 +9,7 @@ individual measure each agent's collected bounty.
 
 from __future__ import annotations
 
+import json
 import math
 from typing import Literal
 
@@ -43,6 +44,7 @@ class BountyExperiment(Strict):
     gp: GPParams = Field(default_factory=GPParams)
     executor: Literal["serial", "process", "dask"] = "process"
     workers: int | None = Field(None, ge=1)
+    policies: Literal["shared", "per-agent"] = "shared"
 
     @field_validator("experiments")
     @classmethod
@@ -69,14 +71,15 @@ def resolve_bounty_experiment(preset: str | None = None, experiments: list[str] 
                               seed: int | None = None, steps: int | None = None,
                               seeds: int | None = None, population: int | None = None,
                               generations: int | None = None, executor: str | None = None,
-                              workers: int | None = None) -> BountyExperiment:
+                              workers: int | None = None, policies: str | None = None
+                              ) -> BountyExperiment:
     base = PRESETS[preset or "quick"]
     gp = dict(base["gp"])
     gp.update({k: v for k, v in (("population", population), ("generations", generations)) if v})
     data = {"preset": preset or "quick", "gp": gp, "steps": steps or base["steps"],
             "seeds": seeds or base["seeds"]}
     for key, value in (("experiments", experiments), ("seed", seed), ("executor", executor),
-                       ("workers", workers)):
+                       ("workers", workers), ("policies", policies)):
         if value is not None:
             data[key] = value
     from evoforage.config import validate
@@ -89,8 +92,13 @@ class BountyProblem:
     direction = "min"
 
     def __init__(self, experiment: BountyExperiment):
+        from evoforage.problems.bounty.experiments import make_experiment
+
         self.experiment = experiment
-        self.psets = [build_pset(experiment.gp.max_depth)]
+        pset = build_pset(experiment.gp.max_depth)
+        # per-agent: one tree per agent slot (agent a uses tree a), tree by tree in breeding
+        agents = max(len(make_experiment(name, steps=10).homes) for name in experiment.experiments)
+        self.psets = [pset] * (agents if experiment.policies == "per-agent" else 1)
         self.evaluate = evaluate_policy
 
     def tasks_per_generation(self, population_size: int) -> int:
@@ -104,7 +112,7 @@ class BountyProblem:
                 for s in range(exp.seeds):
                     # every individual of a generation meets the same worlds: a fair comparison
                     world_seed = evaluation_seed(exp.seed, generation, 1_000_000 + s)
-                    tasks.append({"tree": ind.to_strings()[0], "experiment": name,
+                    tasks.append({"trees": ind.to_strings(), "experiment": name,
                                   "steps": exp.steps, "seed": world_seed, "members": [i],
                                   "max_depth": exp.gp.max_depth})
         return tasks
@@ -137,16 +145,22 @@ class BountyProblem:
 _PSETS: dict[int, object] = {}
 
 
-def policy_method(tree_text: str, max_depth: int = 7, name: str = "evolved"):
-    """A simulator method whose agents commit to the argmax of the tree's scores."""
+def policy_method(trees: str | list[str], max_depth: int = 7, name: str = "evolved"):
+    """A simulator method whose agents commit to the argmax of a tree's scores: one tree for
+    all agents, or a list with one per agent (agent a uses ``trees[a % len(trees)]``)."""
     from evoforage.problems.bounty.methods import scored
 
     pset = _PSETS.get(max_depth) or _PSETS.setdefault(max_depth, build_pset(max_depth))
-    fn = compile_tree(parse_tree(tree_text, pset), pset)
-    names = list(FEATURES.items())
+    texts = [trees] if isinstance(trees, str) else list(trees)
+    functions = [compile_tree(parse_tree(t, pset), pset) for t in texts]
+    names = list(FEATURES.values())
 
     def score(features):
-        values = fn(*(features[feature] for _, feature in names))
+        if len(functions) == 1 or not len(features["agent"]):
+            fn = functions[0]
+        else:
+            fn = functions[int(features["agent"][0]) % len(functions)]
+        values = fn(*(features[feature] for feature in names))
         return np.broadcast_to(np.asarray(values, dtype=np.float64), features["bounty"].shape)
 
     return scored(score, name=name)
@@ -174,7 +188,8 @@ def run_method(spec: str):
     if run["problem"] != "bounty" or best is None:
         raise UnknownMethod(f"run:{spec}: not a bounty run with an evaluated policy")
     max_depth = run["config"].get("gp", {}).get("max_depth", 7)
-    return policy_method(best["tree"], max_depth, name=f"run:{run_id}")
+    trees = json.loads(best["tree"]) if best["tree"].startswith("[") else best["tree"]
+    return policy_method(trees, max_depth, name=f"run:{run_id}")
 
 
 def evaluate_policy(task: dict) -> dict:
@@ -183,7 +198,7 @@ def evaluate_policy(task: dict) -> dict:
     from evoforage.problems.bounty.simulator import simulate
 
     cfg = make_experiment(task["experiment"], steps=task["steps"])
-    result = simulate(cfg, policy_method(task["tree"], task["max_depth"]), seed=task["seed"],
+    result = simulate(cfg, policy_method(task["trees"], task["max_depth"]), seed=task["seed"],
                       experiment=task["experiment"])
     return {"mean_total_bounty": result.mean_total_bounty,
             "last10_total_bounty": result.last10_total_bounty,

@@ -1230,6 +1230,8 @@ class _Engine:
         cand = self.cand
         while status == 1:
             n = int(ist[I_NCAND])
+            # who decides, one entry per task like every feature: per-agent policies use it
+            views[n]["agent"] = np.full(n, ist[I_PENDING], dtype=np.float64)
             sc = score(views[n])
             k = _argmax(sc, n)
             ist[I_CHOICE] = cand[k]
