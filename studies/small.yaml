@@ -1,12 +1,12 @@
 # A small version of the document's study, about ten minutes on 2 cores:
-# 8 morphologies x 3 tasks x 1 seed, 40 individuals x 8 generations, 10 robots, 800 steps.
+# 8 morphologies x 3 tasks x 2 seeds, 60 individuals x 10 generations, 10 robots, 1200 steps.
 name: small-morphology-study
 morphologies: [1U, 1T, 3U, 3T, 8U, 8T, 4U3T, 4U4T]
 tasks: [small, medium, large]
 team_modes: [heterogeneous/individual]
-seeds: 1
+seeds: 2
 preset: quick
-gp: {population: 40, generations: 8}
+gp: {population: 60, generations: 10}
 teams: {shuffles: 1, episodes: 2}
 robots: 10
-steps: 800
+steps: 1200
