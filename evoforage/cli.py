@@ -20,7 +20,7 @@ from evoforage.progress import fmt as _fmt, print_json as _print_json  # noqa: E
 
 
 # ---------------------------------------------------------------------------- simulate
-def _replay_controller(spec: str, db: str, robots: int):
+def _replay_controller(spec: str, db: str):
     """``run:ID``: the best team the run evaluated (or its best individual, cloned)."""
     from evoforage.problems.foraging.controllers import TreeTeamController
     from evoforage.problems.foraging.problem import ForagingExperiment
@@ -44,7 +44,6 @@ def _replay_controller(spec: str, db: str, robots: int):
             "SELECT idx, tree FROM individuals WHERE run_id = ? AND generation = ?",
             (run_id, row["generation"]))}
     team = [trees[m] for m in members]
-    team = [team[i % len(team)] for i in range(robots)] if len(team) > 1 else team
     morph = morphology_from_text(exp.morphology_yaml, exp.morphology_name)
     return TreeTeamController(morph, team, max_depth=exp.gp.max_depth,
                               pset_options=exp.primitives.model_dump()), exp, morph
@@ -57,8 +56,7 @@ def cmd_simulate(args) -> int:
     from evoforage.problems.foraging.world import ForagingWorld
 
     if args.controller.startswith("run:"):
-        with_run = _replay_controller(args.controller, args.db, args.robots or 20)
-        controller, exp, morph = with_run
+        controller, exp, morph = _replay_controller(args.controller, args.db)
         task = load_task(args.task) if args.task else exp.task
         if args.morphology:
             other = load_morphology(args.morphology)

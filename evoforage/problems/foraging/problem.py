@@ -102,10 +102,10 @@ class ForagingExperiment(Strict):
         return cls.model_validate(data)
 
 
-def _merge(base: dict, over: dict) -> dict:
+def merge_settings(base: dict, over: dict) -> dict:
     out = dict(base)
     for k, v in over.items():
-        out[k] = _merge(out[k], v) if isinstance(v, dict) and isinstance(out.get(k), dict) else v
+        out[k] = merge_settings(out[k], v) if isinstance(v, dict) and isinstance(out.get(k), dict) else v
     return out
 
 
@@ -145,13 +145,13 @@ def resolve_experiment(experiment_file: str | None = None, *, morphology: str | 
     step_override = steps or file_data.steps or base["steps"]
     robot_override = robots or file_data.robots or base["robots"]
     task_cfg = with_overrides(task_cfg, steps=step_override, robots=robot_override)
-    gp = _merge(base["gp"], file_data.gp)
-    gp = _merge(gp, {k: v for k, v in (("population", population), ("generations", generations))
+    gp = merge_settings(base["gp"], file_data.gp)
+    gp = merge_settings(gp, {k: v for k, v in (("population", population), ("generations", generations))
                      if v is not None})
-    teams = _merge(_merge(base["teams"], file_data.teams),
+    teams = merge_settings(merge_settings(base["teams"], file_data.teams),
                    {k: v for k, v in (("composition", composition), ("selection", selection))
                     if v is not None})
-    execd = _merge(file_data.executor, {k: v for k, v in (("kind", executor), ("workers", workers),
+    execd = merge_settings(file_data.executor, {k: v for k, v in (("kind", executor), ("workers", workers),
                                                           ("scheduler", scheduler)) if v is not None})
     parts = {"gp": (GPParams, gp), "teams": (TeamsConfig, teams),
              "executor": (ExecutorConfig, execd), "primitives": (PrimitivesConfig, file_data.primitives)}

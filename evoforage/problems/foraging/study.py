@@ -29,7 +29,7 @@ from pydantic import BaseModel, ConfigDict, Field, field_validator
 from evoforage.config import ConfigError, load_yaml, validate
 from evoforage.engine.algorithm import GPParams
 from evoforage.problems.foraging.problem import (
-    ExecutorConfig, ForagingExperiment, TeamsConfig, _merge, resolve_experiment,
+    ExecutorConfig, ForagingExperiment, TeamsConfig, merge_settings, resolve_experiment,
 )
 
 
@@ -88,8 +88,8 @@ def load_study(path: str | Path) -> tuple[StudyFile, list[ForagingExperiment]]:
         except ConfigError as err:
             raise ConfigError(str(path), loaded.line_of(("morphologies",)), err.field or "morphologies",
                               err.message) from None
-        updates = {"gp": validate(GPParams, _merge(exp.gp.model_dump(), study.gp), loaded, ("gp",)),
-                   "teams": validate(TeamsConfig, _merge(exp.teams.model_dump(), study.teams),
+        updates = {"gp": validate(GPParams, merge_settings(exp.gp.model_dump(), study.gp), loaded, ("gp",)),
+                   "teams": validate(TeamsConfig, merge_settings(exp.teams.model_dump(), study.teams),
                                      loaded, ("teams",)),
                    "executor": validate(ExecutorConfig, study.executor, loaded, ("executor",))}
         experiments.append(exp.model_copy(update=updates))
