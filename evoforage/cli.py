@@ -162,10 +162,12 @@ def cmd_sweep(args) -> int:
 
     study, experiments = load_study(args.study)  # the whole grid is validated first
     store = RunStore(args.db)
-    existing = {}
+    existing = {}  # per configuration: a finished run if there is one, else the latest
     for run in store.runs():
         if run["problem"] == "foraging":
-            existing.setdefault(run_key(run["config"]), run)
+            key = run_key(run["config"])
+            if existing.get(key, {}).get("status") != "finished":
+                existing[key] = run
     summaries = []
     for k, exp in enumerate(experiments, 1):
         if args.workers:

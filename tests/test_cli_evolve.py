@@ -150,3 +150,19 @@ def test_resume_of_finished_run_is_refused(tmp_path, capsys):
     run = evolve(tmp_path, capsys, "--executor", "serial", "--gens", "1")
     code = main(["evolve", "--resume", str(run["run_id"]), "--db", str(tmp_path / "runs.db")])
     assert code == 2 and "already finished" in capsys.readouterr().err
+
+
+def test_population_smaller_than_a_team_still_fills_the_team(tmp_path, capsys):
+    result = evolve(tmp_path, capsys, "--executor", "serial", "--pop", "4", "--gens", "1")
+    conn = sqlite3.connect(tmp_path / "runs.db")
+    members, failed = conn.execute("SELECT members, failed FROM evaluations").fetchone()
+    assert failed == 0 and len(json.loads(members)) == 10  # 4 individuals cycled over 10 robots
+    assert result["best_individual_fitness"] is not None
+
+
+def test_seed_zero_in_an_experiment_file_is_kept(tmp_path):
+    from evoforage.problems.foraging.problem import resolve_experiment
+
+    exp = tmp_path / "e.yaml"
+    exp.write_text("morphology: 3U\nseed: 0\npreset: smoke\n")
+    assert resolve_experiment(str(exp)).seed == 0

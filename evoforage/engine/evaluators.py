@@ -169,19 +169,23 @@ class DaskExecutor(SerialExecutor):
         from dask.distributed import as_completed
 
         outcomes: list[Outcome | None] = [None] * len(tasks)
-        futures = self.client.map(call_safely, [fn] * len(tasks), tasks, pure=False, retries=1)
+        # call_safely turns exceptions into values, so dask's own retries never apply; a task
+        # whose worker dies is rescheduled by dask itself (`allowed-failures`, default 3)
+        # before it raises KilledWorker, which is recorded as failed without a further try
+        futures = self.client.map(call_safely, [fn] * len(tasks), tasks, pure=False)
         index = {f.key: i for i, f in enumerate(futures)}
         for fut in as_completed(futures):
             i = index[fut.key]
             try:
                 ok, value = fut.result()
-            except Exception as err:  # noqa: BLE001 - a worker died twice
-                ok, value = False, f"dask worker failed: {err!r}"
-            if not ok:  # the evaluation itself raised (dask retries only dead workers)
-                ok, value = self._retry(fn, tasks[i])
-                outcomes[i] = Outcome(ok, value if ok else None, None if ok else value, 2)
+            except Exception as err:  # noqa: BLE001 - the workers died
+                outcomes[i] = Outcome(False, None, f"dask worker failed: {err!r}", 2)
             else:
-                outcomes[i] = Outcome(True, value, None, 1)
+                if not ok:  # the evaluation itself raised: one more try
+                    ok, value = self._retry(fn, tasks[i])
+                    outcomes[i] = Outcome(ok, value if ok else None, None if ok else value, 2)
+                else:
+                    outcomes[i] = Outcome(True, value, None, 1)
             if on_done:
                 on_done(1)
         return outcomes  # type: ignore[return-value]

@@ -158,7 +158,8 @@ def resolve_experiment(experiment_file: str | None = None, *, morphology: str | 
     built = {name: validate(model, data, loaded, prefix=(name,)) for name, (model, data) in parts.items()}
     return ForagingExperiment(morphology_name=morph.name, morphology_yaml=morph.source_text,
                               task=task_cfg, preset=preset_name,
-                              seed=seed if seed is not None else (file_data.seed or 1), **built)
+                              seed=seed if seed is not None else
+                              (file_data.seed if file_data.seed is not None else 1), **built)
 
 
 # ------------------------------------------------------------------ the problem
@@ -195,8 +196,9 @@ class ForagingProblem:
             for _ in range(teams.shuffles):
                 order = [int(i) for i in rng.permutation(n)]
                 n_teams = math.ceil(n / size)
-                # a short last team is filled from the start of the same shuffle
-                padded = order + order[: n_teams * size - n]
+                # a short last team is filled from the start of the same shuffle (cycling,
+                # so a population smaller than one team still fills it)
+                padded = [order[k % n] for k in range(n_teams * size)]
                 groups += [padded[t * size:(t + 1) * size] for t in range(n_teams)]
             groups = [g for g in groups for _ in range(teams.episodes)]
         else:
