@@ -186,7 +186,8 @@ def cmd_sweep(args) -> int:
         summary = evolve_with_progress(ForagingProblem(exp), exp.gp, store, run_id,
                                        (exp.executor.kind, exp.executor.workers,
                                         exp.executor.scheduler),
-                                       seed=exp.seed, resume=resume, quiet=args.quiet)
+                                       seed=exp.seed, resume=resume, quiet=args.quiet,
+                                       study=(k - 1, len(experiments), label))
         summaries.append(summary.to_dict())
     store.close()
     ids = [s["run_id"] for s in summaries]

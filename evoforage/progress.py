@@ -22,8 +22,11 @@ def print_json(obj) -> None:
 
 
 def evolve_with_progress(problem, params, store, run_id: int, executor, *, seed: int,
-                         resume: bool, quiet: bool):
-    """Run a problem's evolution into the store behind a rich progress bar (on stderr)."""
+                         resume: bool, quiet: bool, study: tuple[int, int, str] | None = None):
+    """Run a problem's evolution into the store behind a rich progress bar (on stderr).
+
+    ``study=(runs done, runs in all, label)`` adds a bar for a whole sweep above the run's.
+    """
     from rich.console import Console
     from rich.progress import (BarColumn, MofNCompleteColumn, Progress, TextColumn,
                                TimeElapsedColumn)
@@ -39,6 +42,8 @@ def evolve_with_progress(problem, params, store, run_id: int, executor, *, seed:
     done_before = store.run(run_id)["generations_done"]
     with make_executor(*executor) as ex, \
             Progress(*columns, console=Console(stderr=True), disable=quiet) as progress:
+        if study is not None:
+            progress.add_task("study runs", total=study[1], completed=study[0], best=study[2])
         gen_bar = progress.add_task("generations", total=params.generations,
                                     completed=done_before, best="")
         eval_bar = progress.add_task("evaluations", total=per_gen, best="")
