@@ -33,40 +33,16 @@ def protected_div(a, b):
     return np.where(safe, a / np.where(safe, b, 1.0), 1.0)
 
 
-def add(a, b):
-    return np.add(a, b)
-
-
-def sub(a, b):
-    return np.subtract(a, b)
-
-
-def mul(a, b):
-    return np.multiply(a, b)
-
-
-def minimum(a, b):
-    return np.minimum(a, b)
-
-
-def maximum(a, b):
-    return np.maximum(a, b)
-
-
-def greater(a, b):
-    return np.greater(a, b)
-
-
 def if_then_else(c, a, b):
     return np.where(c, a, b)
 
 
 def build_pset(max_depth: int = 7) -> TypedPrimitiveSet:
     pset = TypedPrimitiveSet("bounty", [(name, Score) for name in FEATURES], Score)
-    for func, name in ((add, "add"), (sub, "sub"), (mul, "mul"), (protected_div, "div"),
-                       (minimum, "min"), (maximum, "max")):
+    for func, name in ((np.add, "add"), (np.subtract, "sub"), (np.multiply, "mul"),
+                       (protected_div, "div"), (np.minimum, "min"), (np.maximum, "max")):
         pset.add_primitive(func, [Score, Score], Score, name)
-    pset.add_primitive(greater, [Score, Score], Condition, "GT")
+    pset.add_primitive(np.greater, [Score, Score], Condition, "GT")
     pset.add_primitive(if_then_else, [Condition, Score, Score], Score, "IF")
     for value in (0.0, 0.5, 1.0, 2.0, 10.0):
         pset.add_terminal(value, Score, repr(value))

@@ -32,13 +32,16 @@ def push_scene(make_scene, morphology, size, k, steps=150):
 
 
 # ---------------------------------------------------------------- pushing by contact
-@pytest.mark.parametrize("size, k, moves", [
+ROBOTS_NEEDED = [  # (size, robots, moves): k robots move a resource needing k, k - 1 cannot
     ("small", 1, True),
     ("medium", 1, False),
     ("medium", 2, True),
     ("large", 2, False),
     ("large", 3, True),
-])
+]
+
+
+@pytest.mark.parametrize("size, k, moves", ROBOTS_NEEDED)
 def test_robots_needed_pushing_by_contact(make_scene, no_pickup, size, k, moves):
     moved, scene = push_scene(make_scene, no_pickup, size, k)
     assert (scene.world.attached_to == -1).all()  # no pickup sensor: nothing welds
@@ -55,13 +58,7 @@ def test_one_robot_moving_small_goes_at_about_the_drive_speed(make_scene, no_pic
 
 
 # ---------------------------------------------------------------- welded by the pickup sensor
-@pytest.mark.parametrize("size, k, moves", [
-    ("small", 1, True),
-    ("medium", 1, False),
-    ("medium", 2, True),
-    ("large", 2, False),
-    ("large", 3, True),
-])
+@pytest.mark.parametrize("size, k, moves", ROBOTS_NEEDED)
 def test_robots_needed_welded(make_scene, with_pickup, size, k, moves):
     """With the pickup sensor the robots weld on touch and the carrying heuristic takes over
     (driving them towards the target strip at the bottom)."""

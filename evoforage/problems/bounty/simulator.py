@@ -631,25 +631,24 @@ def _complete(ist, fst, ip, fp, ai, af, ti, Tt, Ps, Pc, a, s, pos, rng):
 
 
 @_inl
+def _pickable(ai, ti, a, c, free_only):
+    if free_only:
+        return ti[c, T_PRESENT] == 1 and ti[c, T_NCOMMIT] == 0
+    return _available(ai, ti, a, c)
+
+
+@_inl
 def _pick_random(ai, ti, a, free_only, rng):
     C = ti.shape[0]
     n = 0
     for c in range(C):
-        if free_only:
-            ok = ti[c, T_PRESENT] == 1 and ti[c, T_NCOMMIT] == 0
-        else:
-            ok = _available(ai, ti, a, c)
-        if ok:
+        if _pickable(ai, ti, a, c, free_only):
             n += 1
     if n == 0:
         return -1
     k = np.int64(_rand(rng) * n)
     for c in range(C):
-        if free_only:
-            ok = ti[c, T_PRESENT] == 1 and ti[c, T_NCOMMIT] == 0
-        else:
-            ok = _available(ai, ti, a, c)
-        if ok:
+        if _pickable(ai, ti, a, c, free_only):
             if k == 0:
                 return c
             k -= 1
