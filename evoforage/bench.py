@@ -127,12 +127,15 @@ def evaluation_rates(morphology, task, robots, steps, workers, seed, step_limit)
             "peak_rss_mb": max(o.value["peak_rss_mb"] for o in outcomes)}
 
 
-def run_bench(morphology: str = "3U", task: str = "medium", robots: int = 20, steps: int = 1000,
-              workers: int | None = None, seed: int = 1) -> dict:
+def run_bench(morphology: str = "3U", task: str = "medium", robots: int = 20,
+              steps: int | None = None, workers: int | None = None, seed: int = 1) -> dict:
+    """``steps`` per episode defaults to the task's step limit: full-length episodes, as a
+    paper run evaluates in the worst case (resetting the world is part of their cost)."""
     from evoforage.problems.foraging.config import load_task
 
     workers = workers or os.cpu_count() or 1
     step_limit = load_task(task).steps
+    steps = steps or step_limit
     world, controller, _, _ = _world_and_team(morphology, task, robots, steps, seed)
     physics = physics_us_per_step(world, seed, steps)
     episode = episode_us_per_step(world, controller, seed)
@@ -159,7 +162,7 @@ TARGETS = {"ratio": ("<=", 3.0), "parallel_speedup": (">=", 1.8), "peak_rss_mb":
 
 
 def cmd_bench(args) -> int:
-    from evoforage.problems.foraging.config import load_morphology
+    from evoforage.problems.foraging.config import load_morphology, load_task
 
     load_morphology(args.morphology)  # bad input fails here, with exit code 2
     workers = args.workers or os.cpu_count() or 1
@@ -167,8 +170,9 @@ def cmd_bench(args) -> int:
     if args.json:
         print(json.dumps(out, indent=2))
         return 0
+    steps = args.steps or load_task(args.task).steps
     print(f"evoforage bench: {args.morphology} on {args.task}, {args.robots} robots, "
-          f"{args.steps} steps, {workers} workers")
+          f"{steps}-step episodes, {workers} workers")
     for key, value in out.items():
         if key == "scaling":
             continue
@@ -191,7 +195,8 @@ def register(subparsers) -> None:
     bench.add_argument("--morphology", default="3U")
     bench.add_argument("--task", default="medium")
     bench.add_argument("--robots", type=_positive, default=20)
-    bench.add_argument("--steps", type=_positive, default=1000)
+    bench.add_argument("--steps", type=_positive,
+                       help="steps per episode (default: the task's step limit)")
     bench.add_argument("--workers", type=_positive)
     bench.add_argument("--seed", type=int, default=1)
     bench.add_argument("--json", action="store_true")

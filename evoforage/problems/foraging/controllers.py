@@ -151,6 +151,14 @@ class TreeTeamController:
                                         else self.functions)
             self.boolean = [k == "Boolean" for k in self.kinds]
 
+    def compiled_control(self):
+        """What the compiled episode loop needs to run these trees, or None for closures:
+        (packed programs, robot_program, random stream, drives out, uniforms per step)."""
+        if self.programs is None:
+            return None
+        need = self.drives.shape[0] * self.programs.max_random if self.programs.total_random else 0
+        return self.programs.packed, self.robot_program, self.stream, self.drives, need
+
     def act(self, inputs, controlled):
         drives = self.drives
         if self.programs is not None:

@@ -107,30 +107,40 @@ def _cone_circle(ox, oy, dir_x, dir_y, cos_half, lx, ly, rx_, ry_, cx, cy, radiu
                _ray_circle(ox, oy, rx_, ry_, cx, cy, radius))
 
 
-@njit(cache=True)
-def _cone_polygon(ox, oy, dir_x, dir_y, cos_half, lx, ly, rx_, ry_, xs, ys, n, closed):
-    """Nearest distance to a convex polygon (closed) or a segment (n = 2, not closed)."""
-    best = np.inf
+@njit(cache=True, inline="always")
+def _cone_segment(ox, oy, dir_x, dir_y, cos_half, lx, ly, rx_, ry_, ax, ay, bx, by):
+    """Nearest distance from the sensor to the part of segment a-b inside the cone, or inf."""
+    px, py = _closest_on_segment(ox, oy, ax, ay, bx, by)
+    if _angle_in_cone(px - ox, py - oy, dir_x, dir_y, cos_half):
+        return math.sqrt((px - ox) ** 2 + (py - oy) ** 2)
+    return min(_ray_segment(ox, oy, lx, ly, ax, ay, bx, by),
+               _ray_segment(ox, oy, rx_, ry_, ax, ay, bx, by))
+
+
+@njit(cache=True, inline="always")
+def _cone_box(ox, oy, dir_x, dir_y, cos_half, lx, ly, rx_, ry_, corners, b):
+    """Nearest distance from the sensor to the part of square ``b`` (its counter-clockwise
+    corners) inside the cone, or inf; 0 when the sensor is inside the square."""
+    best2 = np.inf
     qx, qy = 0.0, 0.0
-    inside = closed
-    edges = n if closed else n - 1
-    for e in range(edges):
-        ax, ay = xs[e], ys[e]
-        bx, by = xs[(e + 1) % n], ys[(e + 1) % n]
-        if closed and (bx - ax) * (oy - ay) - (by - ay) * (ox - ax) < 0.0:
+    inside = True
+    for e in range(4):
+        ax, ay = corners[b, e, 0], corners[b, e, 1]
+        bx, by = corners[b, (e + 1) % 4, 0], corners[b, (e + 1) % 4, 1]
+        if (bx - ax) * (oy - ay) - (by - ay) * (ox - ax) < 0.0:
             inside = False  # the sensor is to the right of a counter-clockwise edge
         px, py = _closest_on_segment(ox, oy, ax, ay, bx, by)
-        d = math.sqrt((px - ox) ** 2 + (py - oy) ** 2)
-        if d < best:
-            best, qx, qy = d, px, py
+        d2 = (px - ox) ** 2 + (py - oy) ** 2
+        if d2 < best2:
+            best2, qx, qy = d2, px, py
     if inside:
         return 0.0
     if _angle_in_cone(qx - ox, qy - oy, dir_x, dir_y, cos_half):
-        return best
+        return math.sqrt(best2)
     hit = np.inf
-    for e in range(edges):
-        ax, ay = xs[e], ys[e]
-        bx, by = xs[(e + 1) % n], ys[(e + 1) % n]
+    for e in range(4):
+        ax, ay = corners[b, e, 0], corners[b, e, 1]
+        bx, by = corners[b, (e + 1) % 4, 0], corners[b, (e + 1) % 4, 1]
         hit = min(hit, _ray_segment(ox, oy, lx, ly, ax, ay, bx, by),
                   _ray_segment(ox, oy, rx_, ry_, ax, ay, bx, by))
     return hit
@@ -162,126 +172,151 @@ def sense_cones(robot_pos, robot_angle, robot_radius, mount_bearing, mount_half_
     """Fill ``out_dist`` (N, K) and ``out_kind`` (N, K) for K cone mounts on each of N robots.
 
     ``out_dist`` is ``inf`` and ``out_kind`` KIND_NONE where the sector holds nothing.
+
+    Speed, not semantics: the robots and resources a robot's mounts could reach are visited
+    nearest first (bucketed by a lower bound of their distance), so a mount stops looking as
+    soon as everything left is farther than what it already sees; one outside the cone or
+    farther than the best so far is skipped before the exact test.
     """
     n = robot_pos.shape[0]
     k_mounts = mount_bearing.shape[0]
     m = corners.shape[0]
-    wall_x = np.array([0.0, arena_w, arena_w, 0.0])
-    wall_y = np.array([0.0, 0.0, arena_h, arena_h])
-    seg_x = np.empty(2)
-    seg_y = np.empty(2)
-    poly_x = np.empty(4)
-    poly_y = np.empty(4)
-    box_cx = np.empty(m)
-    box_cy = np.empty(m)
-    box_rad = np.empty(m)
-    for b in range(m):
-        box_cx[b] = 0.25 * (corners[b, 0, 0] + corners[b, 1, 0] + corners[b, 2, 0] + corners[b, 3, 0])
-        box_cy[b] = 0.25 * (corners[b, 0, 1] + corners[b, 1, 1] + corners[b, 2, 1] + corners[b, 3, 1])
-        box_rad[b] = box_half[b] * 1.4142135623730951
-    # mount directions in the robot's frame: centre, left and right edge (cos, sin)
-    local = np.empty((k_mounts, 6))
-    for k in range(k_mounts):
-        b, half = mount_bearing[k], mount_half_fov[k]
-        local[k, 0], local[k, 1] = math.cos(b), math.sin(b)
-        local[k, 2], local[k, 3] = math.cos(b + half), math.sin(b + half)
-        local[k, 4], local[k, 5] = math.cos(b - half), math.sin(b - half)
+    # per mount, in the robot's frame: centre, left and right edge (cos, sin), cos(half fov)
+    mount = np.empty((k_mounts, 7))
     max_range = 0.0
     for k in range(k_mounts):
+        b, half = mount_bearing[k], mount_half_fov[k]
+        mount[k, 0], mount[k, 1] = math.cos(b), math.sin(b)
+        mount[k, 2], mount[k, 3] = math.cos(b + half), math.sin(b + half)
+        mount[k, 4], mount[k, 5] = math.cos(b - half), math.sin(b - half)
+        mount[k, 6] = math.cos(half)
         max_range = max(max_range, mount_range[k])
-    near_robots = np.empty(n, dtype=np.int64)
-    near_boxes = np.empty(m, dtype=np.int64)
+    # every object as a circle: robots, then resources (their bounding circles)
+    total = n + m
+    obj = np.empty((total, 3))
+    for j in range(n):
+        obj[j, 0], obj[j, 1], obj[j, 2] = robot_pos[j, 0], robot_pos[j, 1], robot_radius
+    for b in range(m):
+        obj[n + b, 0] = 0.25 * (corners[b, 0, 0] + corners[b, 1, 0] + corners[b, 2, 0] + corners[b, 3, 0])
+        obj[n + b, 1] = 0.25 * (corners[b, 0, 1] + corners[b, 1, 1] + corners[b, 2, 1] + corners[b, 3, 1])
+        obj[n + b, 2] = box_half[b] * 1.4142135623730951
+    # candidates of one robot, ordered by distance bucket: a counting sort, O(candidates)
+    n_buckets = 16
+    width = (max_range + robot_radius) / n_buckets
+    near = np.empty(total, dtype=np.int64)
+    bucket = np.empty(total, dtype=np.int64)
+    ordered = np.empty(total, dtype=np.int64)
+    start = np.empty(n_buckets + 1, dtype=np.int64)
     for i in range(n):
-        ch, sh = math.cos(robot_angle[i]), math.sin(robot_angle[i])
-        # objects any of this robot's mounts could reach, found once for all its mounts
         px, py = robot_pos[i, 0], robot_pos[i, 1]
-        reach = max_range + robot_radius
-        n_near = 0
-        for j in range(n):
-            if j != i and (robot_pos[j, 0] - px) ** 2 + (robot_pos[j, 1] - py) ** 2 \
-                    <= (reach + robot_radius) ** 2:
-                near_robots[n_near] = j
-                n_near += 1
-        m_near = 0
-        for b in range(m):
-            if (box_cx[b] - px) ** 2 + (box_cy[b] - py) ** 2 <= (reach + box_rad[b]) ** 2:
-                near_boxes[m_near] = b
-                m_near += 1
+        ch, sh = math.cos(robot_angle[i]), math.sin(robot_angle[i])
+        count = 0
+        start[:] = 0
+        for j in range(total):
+            dx, dy = obj[j, 0] - px, obj[j, 1] - py
+            # a lower bound of the distance from any of the robot's sensors to object j
+            reach = max_range + robot_radius + obj[j, 2]
+            d2 = dx * dx + dy * dy
+            if j == i or d2 > reach * reach:
+                continue
+            lower = math.sqrt(d2) - obj[j, 2] - robot_radius
+            q = min(max(int(lower / width), 0), n_buckets - 1)
+            near[count], bucket[count] = j, q
+            start[q + 1] += 1
+            count += 1
+        for q in range(n_buckets):
+            start[q + 1] += start[q]
+        for c in range(count):
+            q = bucket[c]
+            ordered[start[q]] = near[c]
+            start[q] += 1
+        # start[q] is now the end of bucket q, the start of bucket q + 1
         for k in range(k_mounts):
-            dir_x = ch * local[k, 0] - sh * local[k, 1]
-            dir_y = sh * local[k, 0] + ch * local[k, 1]
-            lx = ch * local[k, 2] - sh * local[k, 3]
-            ly = sh * local[k, 2] + ch * local[k, 3]
-            rx_ = ch * local[k, 4] - sh * local[k, 5]
-            ry_ = sh * local[k, 4] + ch * local[k, 5]
-            cos_half = math.cos(mount_half_fov[k])
-            ox = robot_pos[i, 0] + robot_radius * dir_x
-            oy = robot_pos[i, 1] + robot_radius * dir_y
+            dir_x = ch * mount[k, 0] - sh * mount[k, 1]
+            dir_y = sh * mount[k, 0] + ch * mount[k, 1]
+            lx = ch * mount[k, 2] - sh * mount[k, 3]
+            ly = sh * mount[k, 2] + ch * mount[k, 3]
+            rx_ = ch * mount[k, 4] - sh * mount[k, 5]
+            ry_ = sh * mount[k, 4] + ch * mount[k, 5]
+            cos_half = mount[k, 6]
+            ox = px + robot_radius * dir_x
+            oy = py + robot_radius * dir_y
             best = mount_range[k]
             kind = KIND_NONE
-            for jj in range(n_near):
-                j = near_robots[jj]
-                cx, cy = robot_pos[j, 0], robot_pos[j, 1]
-                if math.sqrt((cx - ox) ** 2 + (cy - oy) ** 2) - robot_radius > best:
+            q = 0
+            for c in range(count):
+                while c >= start[q]:
+                    q += 1
+                if q * width > best:
+                    break  # every object left is at least this far
+                j = ordered[c]
+                cx, cy, radius = obj[j, 0], obj[j, 1], obj[j, 2]
+                if (cx - ox) ** 2 + (cy - oy) ** 2 > (best + radius) ** 2:
                     continue
-                d = _cone_circle(ox, oy, dir_x, dir_y, cos_half, lx, ly, rx_, ry_,
-                                 cx, cy, robot_radius)
-                if d <= best:
-                    best, kind = d, KIND_ROBOT
-            for bb in range(m_near):
-                b = near_boxes[bb]
-                if math.sqrt((box_cx[b] - ox) ** 2 + (box_cy[b] - oy) ** 2) - box_rad[b] > best:
-                    continue
-                if _circle_misses_cone(ox, oy, dir_x, dir_y, cos_half, lx, ly, rx_, ry_,
-                                       box_cx[b], box_cy[b], box_rad[b]):
-                    continue
-                for c in range(4):
-                    poly_x[c] = corners[b, c, 0]
-                    poly_y[c] = corners[b, c, 1]
-                d = _cone_polygon(ox, oy, dir_x, dir_y, cos_half, lx, ly, rx_, ry_,
-                                  poly_x, poly_y, 4, True)
-                if d <= best:
-                    best, kind = d, KIND_RESOURCE
-            wall_gap = (oy, arena_w - ox, arena_h - oy, ox)  # to each wall's line
-            for w in range(4):
-                if wall_gap[w] > best:
-                    continue
-                seg_x[0], seg_y[0] = wall_x[w], wall_y[w]
-                seg_x[1], seg_y[1] = wall_x[(w + 1) % 4], wall_y[(w + 1) % 4]
-                d = _cone_polygon(ox, oy, dir_x, dir_y, cos_half, lx, ly, rx_, ry_,
-                                  seg_x, seg_y, 2, False)
+                if j < n:
+                    d = _cone_circle(ox, oy, dir_x, dir_y, cos_half, lx, ly, rx_, ry_,
+                                     cx, cy, radius)
+                    if d <= best:
+                        best, kind = d, KIND_ROBOT
+                else:
+                    if _circle_misses_cone(ox, oy, dir_x, dir_y, cos_half, lx, ly, rx_, ry_,
+                                           cx, cy, radius):
+                        continue
+                    d = _cone_box(ox, oy, dir_x, dir_y, cos_half, lx, ly, rx_, ry_, corners,
+                                  j - n)
+                    if d <= best:
+                        best, kind = d, KIND_RESOURCE
+            # the walls' inner faces, each only when its line is within the best distance
+            if oy <= best:
+                d = _cone_segment(ox, oy, dir_x, dir_y, cos_half, lx, ly, rx_, ry_,
+                                  0.0, 0.0, arena_w, 0.0)
                 if d <= best:
                     best, kind = d, KIND_WALL
-            if kind == KIND_NONE:
-                out_dist[i, k] = np.inf
-            else:
-                out_dist[i, k] = best
+            if arena_w - ox <= best:
+                d = _cone_segment(ox, oy, dir_x, dir_y, cos_half, lx, ly, rx_, ry_,
+                                  arena_w, 0.0, arena_w, arena_h)
+                if d <= best:
+                    best, kind = d, KIND_WALL
+            if arena_h - oy <= best:
+                d = _cone_segment(ox, oy, dir_x, dir_y, cos_half, lx, ly, rx_, ry_,
+                                  arena_w, arena_h, 0.0, arena_h)
+                if d <= best:
+                    best, kind = d, KIND_WALL
+            if ox <= best:
+                d = _cone_segment(ox, oy, dir_x, dir_y, cos_half, lx, ly, rx_, ry_,
+                                  0.0, arena_h, 0.0, 0.0)
+                if d <= best:
+                    best, kind = d, KIND_WALL
+            out_dist[i, k] = np.inf if kind == KIND_NONE else best
             out_kind[i, k] = kind
 
 
 @njit(cache=True)
 def cone_readings(robot_pos, robot_angle, robot_radius, mount_bearing, mount_half_fov,
-                  mount_range, dead_zone, report_kind, corners, box_half, arena_w, arena_h,
-                  dist, kind, out):
-    """Cone sensor records (N, K, 4) in one pass: value, distance, bearing, kind.
+                  mount_range, dead_zone, report_kind, column, corners, box_half, arena_w,
+                  arena_h, dist, kind, out):
+    """Cone sensor records in one pass: value, distance, bearing, kind of mount ``k`` go to
+    ``out[:, column[k]]``.
 
     value = 1 - (d - dead_zone) / (range - dead_zone), clipped to [0, 1]; 0 with nothing in
-    view, when the distance column holds the range. ``report_kind`` False reports kind 0.
+    view, when the distance column holds the range. A mount whose ``report_kind`` is False
+    reports kind 0. ``dist`` and ``kind`` (N, K) are scratch.
     """
     sense_cones(robot_pos, robot_angle, robot_radius, mount_bearing, mount_half_fov,
                 mount_range, corners, box_half, arena_w, arena_h, dist, kind)
     for i in range(dist.shape[0]):
         for k in range(dist.shape[1]):
             d = dist[i, k]
+            c = column[k]
             if kind[i, k] == KIND_NONE:
-                out[i, k, 0] = 0.0
-                out[i, k, 1] = mount_range[k]
+                out[i, c, 0] = 0.0
+                out[i, c, 1] = mount_range[k]
             else:
                 v = 1.0 - (d - dead_zone[k]) / (mount_range[k] - dead_zone[k])
-                out[i, k, 0] = min(max(v, 0.0), 1.0)
-                out[i, k, 1] = d
-            out[i, k, 2] = mount_bearing[k]
-            out[i, k, 3] = kind[i, k] if report_kind else 0.0
+                out[i, c, 0] = min(max(v, 0.0), 1.0)
+                out[i, c, 1] = d
+            out[i, c, 2] = mount_bearing[k]
+            out[i, c, 3] = kind[i, k] if report_kind[k] else 0.0
 
 
 @njit(cache=True)
@@ -300,17 +335,19 @@ def footprint_fraction(signed_depth, radius: float) -> np.ndarray:
 
 
 @njit(cache=True)
-def target_readings(robot_pos, axis, line, below, radius, threshold, out):
-    """Target-area records (N, K, 4): value = fraction >= threshold, raw = the fraction."""
+def target_readings(robot_pos, axis, line, below, radius, threshold, column, out):
+    """Target-area records of mount ``k`` in ``out[:, column[k]]``: value = fraction >=
+    threshold, raw = the fraction."""
     for i in range(robot_pos.shape[0]):
         coord = robot_pos[i, axis]
         depth = line - coord if below else coord - line
         for k in range(radius.shape[0]):
             f = disc_fraction(depth, radius[k])
-            out[i, k, 0] = 1.0 if f >= threshold[k] else 0.0
-            out[i, k, 1] = f
-            out[i, k, 2] = 0.0
-            out[i, k, 3] = 0.0
+            c = column[k]
+            out[i, c, 0] = 1.0 if f >= threshold[k] else 0.0
+            out[i, c, 1] = f
+            out[i, c, 2] = 0.0
+            out[i, c, 3] = 0.0
 
 
 @njit(cache=True)
@@ -327,3 +364,69 @@ def resources_inside(corners, axis, line, below, previous, out):
         out[b] = inside
         changed |= inside != previous[b]
     return changed
+
+
+@njit(cache=True, inline="always")
+def _separated(ax, ay, bx, by, px, py, qx, qy):
+    """True when an edge normal of polygon p (the edge a-b) separates the quads p and q."""
+    nx, ny = ay - by, bx - ax
+    p_lo, p_hi, q_lo, q_hi = np.inf, -np.inf, np.inf, -np.inf
+    for c in range(4):
+        d = px[c] * nx + py[c] * ny
+        p_lo, p_hi = min(p_lo, d), max(p_hi, d)
+        d = qx[c] * nx + qy[c] * ny
+        q_lo, q_hi = min(q_lo, d), max(q_hi, d)
+    return p_hi <= q_lo or q_hi <= p_lo
+
+
+@njit(cache=True)
+def pickup_contacts(robot_pos, robot_angle, rect, corners, attached_to, n_attached,
+                    robots_needed, collected, pairs):
+    """(robot, resource) pairs whose pickup rectangle overlaps the resource, for free robots
+    and resources that are not collected and have room for another robot, written to
+    ``pairs`` in (robot, resource) order; returns their number.
+
+    ``rect`` (4, 2) is the rectangle's corners in the robot's frame (x ahead). Two convex
+    quadrilaterals overlap when none of their four edge directions separates them.
+    """
+    px = np.empty(4)
+    py = np.empty(4)
+    qx = np.empty(4)
+    qy = np.empty(4)
+    reach = 0.0
+    for c in range(4):
+        reach = max(reach, math.sqrt(rect[c, 0] ** 2 + rect[c, 1] ** 2))
+    m = corners.shape[0]
+    box = np.empty((m, 3))  # centre and half diagonal
+    for b in range(m):
+        box[b, 0] = 0.5 * (corners[b, 0, 0] + corners[b, 2, 0])
+        box[b, 1] = 0.5 * (corners[b, 0, 1] + corners[b, 2, 1])
+        box[b, 2] = 0.5 * math.sqrt((corners[b, 2, 0] - corners[b, 0, 0]) ** 2
+                                    + (corners[b, 2, 1] - corners[b, 0, 1]) ** 2)
+    count = 0
+    for i in range(robot_pos.shape[0]):
+        if attached_to[i] >= 0:
+            continue
+        placed = False  # the rectangle's corners, computed once something is near
+        for b in range(m):
+            if collected[b] or n_attached[b] >= robots_needed[b]:
+                continue
+            if ((box[b, 0] - robot_pos[i, 0]) ** 2 + (box[b, 1] - robot_pos[i, 1]) ** 2
+                    > (reach + box[b, 2]) ** 2):
+                continue
+            if not placed:
+                ch, sh = math.cos(robot_angle[i]), math.sin(robot_angle[i])
+                for c in range(4):
+                    px[c] = robot_pos[i, 0] + ch * rect[c, 0] - sh * rect[c, 1]
+                    py[c] = robot_pos[i, 1] + sh * rect[c, 0] + ch * rect[c, 1]
+                placed = True
+            for c in range(4):
+                qx[c], qy[c] = corners[b, c, 0], corners[b, c, 1]
+            if (_separated(px[0], py[0], px[1], py[1], px, py, qx, qy)
+                    or _separated(px[1], py[1], px[2], py[2], px, py, qx, qy)
+                    or _separated(qx[0], qy[0], qx[1], qy[1], px, py, qx, qy)
+                    or _separated(qx[1], qy[1], qx[2], qy[2], px, py, qx, qy)):
+                continue
+            pairs[count, 0], pairs[count, 1] = i, b
+            count += 1
+    return count

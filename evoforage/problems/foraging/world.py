@@ -27,12 +27,14 @@ from dataclasses import dataclass, field
 
 import numpy as np
 import pymunk
-import pymunk.batch as pbatch
 from numba import njit
 
+from evoforage.problems.foraging.chipmunk import BodyIO
 from evoforage.problems.foraging.config import SIZES, Morphology, TaskConfig
 from evoforage.problems.foraging.fitness import CreditLedger, team_fitness
-from evoforage.problems.foraging.geometry import box_corners_into, resources_inside
+from evoforage.problems.foraging.geometry import (
+    box_corners_into, pickup_contacts, resources_inside,
+)
 
 
 @dataclass
@@ -120,16 +122,13 @@ def actuate(drives, records, carrying, lo, hi, max_speed, turn_scale, target_dir
         vel[c, 2] = (right - left) * max_speed * turn_scale
 
 
-@njit(cache=True)
-def refresh_records(raw, records, first_box, box_half, corners):
-    """Copy the batch read (flat [angle, x, y, vx, vy, omega] per body) into ``records`` and
-    recompute the resources' corners from it."""
-    rows = records.shape[0]
-    for b in range(rows):
-        for k in range(6):
-            records[b, k] = raw[6 * b + k]
-    boxes = records[first_box:first_box + box_half.shape[0]]
-    box_corners_into(boxes[:, 1:3], boxes[:, 0], box_half, corners)
+class _Placed:
+    """Centres and radii of the objects placed so far in a new episode."""
+
+    def __init__(self, capacity: int):
+        self.centres = np.zeros((capacity, 2))
+        self.radii = np.zeros(capacity)
+        self.count = 0
 
 
 class ForagingWorld:
@@ -137,7 +136,6 @@ class ForagingWorld:
 
     COLLISION_ROBOT = 1
     COLLISION_RESOURCE = 2
-    COLLISION_PICKUP = 3
     COLLISION_WALL = 4
 
     def __init__(self, task: TaskConfig, morphology: Morphology):
@@ -155,6 +153,7 @@ class ForagingWorld:
         self.gp_inputs = morphology.gp_inputs
         self.n_inputs = len(self.gp_inputs)
         self.pickup = self.morphology.has("pickup")
+        self._compiled_sensing = None  # found on the first reset
         w, h = task.arena_size
         side = task.target_side
         self.target_axis = 1 if side in ("bottom", "top") else 0
@@ -168,14 +167,17 @@ class ForagingWorld:
         self.space: pymunk.Space | None = None
 
     # ------------------------------------------------------------------ building
-    def _place(self, rng: np.random.Generator, radius: float, placed: list, region) -> tuple:
+    @staticmethod
+    def _place(rng: np.random.Generator, radius: float, placed: "_Placed", region) -> tuple:
         """Rejection-sample a centre in ``region`` clear of everything already placed."""
         (x0, x1), (y0, y1) = region
+        k = placed.count
+        centres, clearance = placed.centres[:k], placed.radii[:k] + (radius + 0.05)
         for _ in range(10_000):
             p = (rng.uniform(x0 + radius, x1 - radius), rng.uniform(y0 + radius, y1 - radius))
-            if all((p[0] - q[0]) ** 2 + (p[1] - q[1]) ** 2 > (radius + r + 0.05) ** 2
-                   for q, r in placed):
-                placed.append((p, radius))
+            if ((centres[:, 0] - p[0]) ** 2 + (centres[:, 1] - p[1]) ** 2 > clearance ** 2).all():
+                placed.centres[k], placed.radii[k] = p, radius
+                placed.count += 1
                 return p
         raise RuntimeError("could not place all objects: the arena is too crowded")
 
@@ -190,7 +192,6 @@ class ForagingWorld:
         space.iterations = p.iterations
         space.collision_slop = 0.002  # metres: pymunk's default 0.1 suits pixels, not metres
         self.space = space
-        self.touching: set[tuple[int, int]] = set()  # (robot, resource) pickup contacts
 
         # wall segments of radius 0.05 m whose inner faces lie on the arena's edges
         t = 0.05
@@ -203,7 +204,7 @@ class ForagingWorld:
             space.add(seg)
 
         # resources outside the target area; robots anywhere
-        placed: list = []
+        placed = _Placed(self.n_resources + self.n_robots)
         free_region = [(0.0, w), (0.0, h)]
         if self.target_below:
             free_region[self.target_axis] = (self.target_line, (w, h)[self.target_axis])
@@ -268,18 +269,14 @@ class ForagingWorld:
         self.ledger = CreditLedger(n, self.task.fitness, self.task.steps)
         self.step_count = 0
         self.done = False
-        # buffers reused every step: records [angle, x, y, vx, vy, omega] per body
-        self._read_buffer = pbatch.Buffer()
-        self._write_buffer = pbatch.Buffer()
-        self._read_fields = (pbatch.BodyFields.ANGLE | pbatch.BodyFields.POSITION
-                             | pbatch.BodyFields.VELOCITY | pbatch.BodyFields.ANGULAR_VELOCITY)
-        self._write_fields = pbatch.BodyFields.VELOCITY | pbatch.BodyFields.ANGULAR_VELOCITY
-        # rows: robots, control bodies, resources in insertion order, then the static body
-        self._read_buffer.clear()
-        pbatch.get_space_bodies(self.space, self._read_fields, self._read_buffer)
-        rows = len(self._read_buffer.float_buf()) // (6 * 8)
-        self._records = np.zeros((rows, 6))
-        self._velocities = np.zeros((rows, 3))
+        self.pickup_rect = (next(pl for pl in self.morphology.plugins if pl.type_name == "pickup")
+                            .rectangle(p.robot_radius) if self.pickup else None)
+        self._pairs = np.zeros((n * m, 2), dtype=np.int64)  # pickup contacts of a step
+        # body state, read and written in one C call each: records [angle, x, y, vx, vy,
+        # omega] per body; rows: robots, control bodies, resources, then the static body
+        self.body_io = BodyIO(space)
+        self._records = self.body_io.state
+        self._velocities = self.body_io.velocities
         self._turn_scale = 1.0 / (2 * p.wheel_offset * p.robot_radius)
         self.robot_angle = self._records[:n, 0]
         self.robot_pos = self._records[:n, 1:3]
@@ -297,16 +294,17 @@ class ForagingWorld:
         self.state = WorldState(self.robot_pos, self.robot_angle, self.params.robot_radius,
                                 self.box_corners, self.box_half, self.task.arena_size,
                                 self.target_line, self.target_axis, self.target_below)
+        if self._compiled_sensing is None:
+            from evoforage.problems.foraging.compiled_episode import compiled_sensing
+
+            self._compiled_sensing = compiled_sensing(self) or False
         self._read_state()
 
     # ------------------------------------------------------------------ state
     def _read_state(self) -> None:
         """Refresh the numpy views (robot_pos, box_corners, ...) from the physics."""
-        buf = self._read_buffer
-        buf.clear()
-        pbatch.get_space_bodies(self.space, self._read_fields, buf)
-        refresh_records(np.frombuffer(buf.float_buf(), dtype=np.float64), self._records,
-                        2 * self.n_robots, self.box_half, self.box_corners)
+        self.body_io.pull()
+        box_corners_into(self.box_pos, self.box_angle, self.box_half, self.box_corners)
 
     def sense(self) -> np.ndarray:
         """All GP inputs of all robots: shape (robots, inputs, 4), see READING_COLUMNS.
@@ -331,20 +329,23 @@ class ForagingWorld:
         actuate(np.asarray(drives, dtype=np.float64), self._records, self.attached_to,
                 p.drive_range[0], p.drive_range[1], p.max_wheel_speed, self._turn_scale,
                 self.target_direction, vel)
-        self._write_buffer.set_float_buf(vel.ravel())
-        pbatch.set_space_bodies(self.space, self._write_fields, self._write_buffer)
+        self.body_io.push()
         self.space.step(p.dt)
         self.step_count += 1
         self._read_state()
-        if self.touching:
-            self._attach_touching()
-        self._update_collection()
+        self._after_step()
 
-    def _attach_touching(self) -> None:
-        for robot, res in sorted(self.touching):
-            if (self.attached_to[robot] < 0 and not self.collected_mask[res]
-                    and self.n_attached[res] < self.robots_needed[res]):
-                self._weld(robot, res)
+    def _after_step(self) -> None:
+        """The end of a step: weld pickups, then credit collections and knock-outs."""
+        if self.pickup_rect is not None:
+            count = pickup_contacts(self.robot_pos, self.robot_angle, self.pickup_rect,
+                                    self.box_corners, self.attached_to, self.n_attached,
+                                    self.robots_needed, self.collected_mask, self._pairs)
+            for robot, res in self._pairs[:count].tolist():
+                # an earlier weld of this step may have taken the robot or the last place
+                if self.attached_to[robot] < 0 and self.n_attached[res] < self.robots_needed[res]:
+                    self._weld(robot, res)
+        self._update_collection()
 
     def _weld(self, robot: int, res: int) -> None:
         rb, bb = self.robot_bodies[robot], self.resource_bodies[res]
@@ -406,11 +407,23 @@ class ForagingWorld:
 
     # ------------------------------------------------------------------ episodes
     def run_episode(self, controller, seed: int, steps: int | None = None,
-                    on_step=None) -> EpisodeResult:
-        """Reset with ``seed``, run ``controller`` until done, and score the episode."""
+                    on_step=None, compiled: bool = True) -> EpisodeResult:
+        """Reset with ``seed``, run ``controller`` until done, and score the episode.
+
+        Tree controllers on built-in sensors run in one compiled loop
+        (:mod:`.compiled_episode`) unless ``on_step`` is given or ``compiled`` is False;
+        the episode is the same either way.
+        """
         self.reset(seed)
         limit = self.task.steps if steps is None else min(steps, self.task.steps)
         controller.reset(self, np.random.default_rng([self.seed, 1]))
+        control = getattr(controller, "compiled_control", None)
+        control = control() if control and compiled and on_step is None else None
+        if control is not None and self._compiled_sensing:
+            from evoforage.problems.foraging.compiled_episode import run_compiled
+
+            run_compiled(self, control, limit)
+            return self.result()
         while not self.done and self.step_count < limit:
             self.step(controller.act(self.sense(), self.controlled))
             if on_step is not None:

@@ -10,6 +10,12 @@ A sensor plugin is a class with three things:
 * ``gp_inputs()``: the GP variables the sensor gives a controller tree, one per mount, each
   with the name of its GP type (``ProximityReading``, ``TypedProximityReading``, ``Boolean``).
 
+A plugin whose readings one of the built-in kernels computes (a cone, a target-area disc)
+also says so in ``compiled_mounts()``; when every sensor of a morphology does, an episode of
+tree controllers runs in one compiled loop (``compiled_episode``) instead of calling
+``measure`` from Python every step. Third-party plugins need not: their episodes step
+through Python, with the same results.
+
 A morphology holds one plugin instance per sensor kind, built from all mounts of that kind,
 so a kernel runs once per kind per step, not once per mount. A plugin may also implement
 ``install(world)`` to add physics of its own (the pickup sensor does).
@@ -88,6 +94,27 @@ class ConeSensorConfig(SensorConfig):
 
 
 @dataclass(frozen=True)
+class ConeMounts:
+    """Cone mounts as parameters of :func:`~evoforage.problems.foraging.geometry.cone_readings`
+    (radians and metres, one entry per mount)."""
+
+    bearing: np.ndarray
+    half_fov: np.ndarray
+    range: np.ndarray
+    dead_zone: np.ndarray
+    report_kind: np.ndarray  # bool
+
+
+@dataclass(frozen=True)
+class TargetMounts:
+    """Target-area discs as parameters of
+    :func:`~evoforage.problems.foraging.geometry.target_readings`."""
+
+    radius: np.ndarray
+    threshold: np.ndarray
+
+
+@dataclass(frozen=True)
 class GPInput:
     """One variable a sensor gives the controller tree."""
 
@@ -120,6 +147,11 @@ class Sensor:
     def install(self, world: "ForagingWorld") -> None:
         """Add physics of the sensor's own to a freshly built world (optional)."""
 
+    def compiled_mounts(self) -> list[ConeMounts | TargetMounts] | None:
+        """The mounts as built-in kernel parameters, in input order, or None when only
+        :meth:`measure` can compute them (then episodes step through Python)."""
+        return None
+
     def variable_names(self) -> list[str]:
         """GP variable names, one per mount: the configured name or prefix + bearing."""
         names = []
@@ -146,6 +178,8 @@ class ConeSensor(Sensor):
         self.half_fov = np.radians([c.fov / 2.0 for c in self.configs]).astype(np.float64)
         self.range = np.array([c.range for c in self.configs], dtype=np.float64)
         self.dead_zone = np.array([getattr(c, "dead_zone", 0.0) for c in self.configs])
+        self._report_kind = np.full(self.n_mounts, self.report_kind)
+        self._columns = np.arange(self.n_mounts)
         self._dist = np.empty((0, self.n_mounts))
         self._kind = np.empty((0, self.n_mounts), dtype=np.int64)
 
@@ -155,9 +189,13 @@ class ConeSensor(Sensor):
             self._dist = np.empty((n, self.n_mounts))
             self._kind = np.empty((n, self.n_mounts), dtype=np.int64)
         cone_readings(state.robot_pos, state.robot_angle, state.robot_radius, self.bearing,
-                      self.half_fov, self.range, self.dead_zone, self.report_kind,
-                      state.box_corners, state.box_half, state.arena_size[0],
+                      self.half_fov, self.range, self.dead_zone, self._report_kind,
+                      self._columns, state.box_corners, state.box_half, state.arena_size[0],
                       state.arena_size[1], self._dist, self._kind, out)
+
+    def compiled_mounts(self):
+        return [ConeMounts(self.bearing, self.half_fov, self.range, self.dead_zone,
+                           self._report_kind)]
 
 
 def wrap_angle(a):

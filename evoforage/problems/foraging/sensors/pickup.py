@@ -1,16 +1,21 @@
 """Pickup sensor: a small rectangle at the robot's front that attaches free resources.
 
-It gives the controller no input. When it touches a free resource (not collected, and with
-fewer robots attached than the resource needs) the resource is welded to the robot and a
-heuristic drives the robot towards the target area until the resource is completely inside;
-the controller tree is not evaluated meanwhile (see ``ForagingWorld``).
+It gives the controller no input. When it overlaps a free resource (not collected, and with
+fewer robots attached than the resource needs) after a physics step, the resource is welded
+to the robot and a heuristic drives the robot towards the target area until the resource is
+completely inside; the controller tree is not evaluated meanwhile (see ``ForagingWorld``).
+
+The rectangle is not a pymunk shape: the world tests it against the resources' corners
+after each step (:func:`~evoforage.problems.foraging.geometry.pickup_contacts`), exactly as
+a sensor shape would be tested at the end of the step, but without chipmunk checking it
+against every nearby shape and calling back into Python.
 """
 
 from __future__ import annotations
 
 from typing import Literal
 
-import pymunk
+import numpy as np
 from pydantic import Field
 
 from evoforage.problems.foraging.sensors.base import Sensor, SensorConfig
@@ -36,30 +41,12 @@ class PickupSensor(Sensor):
     def measure(self, state, out):
         pass  # no controller input
 
-    def install(self, world):
+    def compiled_mounts(self):
+        return []  # nothing to measure
+
+    def rectangle(self, robot_radius: float) -> np.ndarray:
+        """Corners (4, 2) in the robot's frame, x ahead: from just inside the rim (2 cm) to
+        ``depth`` beyond it, ``width`` wide."""
         cfg = self.configs[0]
-        r = world.params.robot_radius
-        for robot_index, body in enumerate(world.robot_bodies):
-            shape = pymunk.Poly(body, [(r - 0.02, -cfg.width / 2), (r + cfg.depth, -cfg.width / 2),
-                                       (r + cfg.depth, cfg.width / 2), (r - 0.02, cfg.width / 2)])
-            shape.sensor = True
-            shape.collision_type = world.COLLISION_PICKUP
-            shape.robot_index = robot_index
-            world.space.add(shape)
-
-        touching = world.touching
-
-        def pair(arbiter):
-            a, b = arbiter.shapes
-            if hasattr(a, "resource_index"):  # chipmunk may report the pair either way round
-                a, b = b, a
-            return a.robot_index, b.resource_index
-
-        def begin(arbiter, space, data):
-            touching.add(pair(arbiter))
-
-        def separate(arbiter, space, data):
-            touching.discard(pair(arbiter))
-
-        world.space.on_collision(world.COLLISION_PICKUP, world.COLLISION_RESOURCE,
-                                 begin=begin, separate=separate)
+        back, front, half = robot_radius - 0.02, robot_radius + cfg.depth, cfg.width / 2
+        return np.array([(back, -half), (front, -half), (front, half), (back, half)])

@@ -8,7 +8,9 @@ import numpy as np
 from pydantic import Field
 
 from evoforage.problems.foraging.geometry import target_readings
-from evoforage.problems.foraging.sensors.base import GPInput, Sensor, SensorConfig
+from evoforage.problems.foraging.sensors.base import (
+    GPInput, Sensor, SensorConfig, TargetMounts,
+)
 
 
 class TargetAreaConfig(SensorConfig):
@@ -28,10 +30,14 @@ class TargetAreaSensor(Sensor):
         super().__init__(configs)
         self.radius = np.array([c.radius for c in self.configs], dtype=np.float64)
         self.threshold = np.array([c.threshold for c in self.configs], dtype=np.float64)
+        self._columns = np.arange(self.n_mounts)
 
     def measure(self, state, out):
         target_readings(state.robot_pos, state.target_axis, state.target_line,
-                        state.target_below, self.radius, self.threshold, out)
+                        state.target_below, self.radius, self.threshold, self._columns, out)
+
+    def compiled_mounts(self):
+        return [TargetMounts(self.radius, self.threshold)]
 
     def variable_names(self):
         return [cfg.name or ("ON_TARGET" if k == 0 else f"ON_TARGET{k}")
