@@ -81,31 +81,51 @@ class _Batch:
 
 
 class BodyIO:
-    """Every body's state of ``space`` as numpy arrays, read and written in one C call each."""
+    """Every body's state of ``space`` as numpy arrays, read and written in one C call each.
+
+    :meth:`bind` moves it to another space with as many bodies (a world's next episode), so
+    its buffers are made once per world: pymunk never frees a batch buffer's C array.
+    """
 
     def __init__(self, space: pymunk.Space):
+        # room for every body and the static one, plus one spare row: pymunk grows
+        # (reallocates) an array as soon as it is full
+        capacity = len(space.bodies) + 2
+        self._raw = np.zeros(capacity * 6)
+        self._velocities = np.zeros(capacity * 3)
+        self._read = _Batch(_READ_FIELDS, self._raw)
+        self._write = _Batch(_WRITE_FIELDS, self._velocities)
+        self.counts = (self._read.count, self._write.count)
+        self.rows = -1
+        if not self.bind(space):
+            raise RuntimeError("BodyIO could not read the space's bodies")
+
+    def bind(self, space: pymunk.Space) -> bool:
+        """Use ``space`` from now on; False when it has more bodies than the buffers hold."""
         self.space = space
         self.space_address = address(space._space)
-        probe = pbatch.Buffer()
-        pbatch.get_space_bodies(space, _READ_FIELDS, probe)
-        self.rows = len(probe.float_buf()) // (6 * 8)
-        # one spare row: pymunk grows (reallocates) an array as soon as it is full
-        self._raw = np.zeros((self.rows + 1) * 6)
-        self.state = self._raw[:self.rows * 6].reshape(self.rows, 6)
-        self.velocities = np.zeros((self.rows, 3))
-        self._read = _Batch(_READ_FIELDS, self._raw)
-        self._write = _Batch(_WRITE_FIELDS, self.velocities.reshape(-1))
-        #: what the compiled functions need: space, iterators and their argument structs
         self.addresses = np.array([self.space_address, _STEP, _EACH_BODY, _GET,
                                    address(self._read.data), _SET, address(self._write.data)],
                                   dtype=np.uint64)
-        self.counts = (self._read.count, self._write.count)
+        self._read.count[0] = 0
+        if len(space.bodies) + 2 > self._raw.shape[0] // 6:
+            return False
+        _call(self.addresses)
+        self.rows = int(self._read.count[0]) // 6
+        self.state = self._raw[:self.rows * 6].reshape(self.rows, 6)
+        self.velocities = self._velocities[:self.rows * 3].reshape(self.rows, 3)
+        return True
 
     def pull(self) -> None:
         pull(self.addresses, self._read.count, self.rows)
 
     def push(self) -> None:
         push(self.addresses, self._write.count)
+
+
+@njit(cache=True)
+def _call(addresses):
+    _call_each_body(addresses[EACH_BODY], addresses[SPACE], addresses[GET], addresses[READ_DATA])
 
 
 @njit(cache=True)

@@ -165,6 +165,7 @@ class ForagingWorld:
         self.target_direction = {"bottom": -math.pi / 2, "top": math.pi / 2,
                                  "left": math.pi, "right": 0.0}[side]
         self.space: pymunk.Space | None = None
+        self.body_io: BodyIO | None = None
 
     # ------------------------------------------------------------------ building
     @staticmethod
@@ -274,7 +275,8 @@ class ForagingWorld:
         self._pairs = np.zeros((n * m, 2), dtype=np.int64)  # pickup contacts of a step
         # body state, read and written in one C call each: records [angle, x, y, vx, vy,
         # omega] per body; rows: robots, control bodies, resources, then the static body
-        self.body_io = BodyIO(space)
+        if self.body_io is None or not self.body_io.bind(space):
+            self.body_io = BodyIO(space)
         self._records = self.body_io.state
         self._velocities = self.body_io.velocities
         self._turn_scale = 1.0 / (2 * p.wheel_offset * p.robot_radius)
