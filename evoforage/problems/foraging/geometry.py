@@ -173,23 +173,24 @@ def sense_cones(robot_pos, robot_angle, robot_radius, mount_bearing, mount_half_
 
     ``out_dist`` is ``inf`` and ``out_kind`` KIND_NONE where the sector holds nothing.
 
-    Speed, not semantics: the robots and resources a robot's mounts could reach are visited
-    nearest first (bucketed by a lower bound of their distance), so a mount stops looking as
-    soon as everything left is farther than what it already sees; one outside the cone or
-    farther than the best so far is skipped before the exact test.
+    Speed, not semantics: a robot's candidates come from the grid cells within its reach; they
+    are visited nearest first (bucketed by a lower bound of their distance), so a mount stops
+    looking as soon as everything left is farther than what it already sees; one outside the
+    cone or farther than the best so far is skipped before the exact test.
     """
     n = robot_pos.shape[0]
     k_mounts = mount_bearing.shape[0]
     m = corners.shape[0]
-    # per mount, in the robot's frame: centre, left and right edge (cos, sin), cos(half fov)
-    mount = np.empty((k_mounts, 7))
+    # per mount, in the robot's frame: centre, left and right edge (cos, sin), cos and sin of
+    # the half fov
+    mount = np.empty((k_mounts, 8))
     max_range = 0.0
     for k in range(k_mounts):
         b, half = mount_bearing[k], mount_half_fov[k]
         mount[k, 0], mount[k, 1] = math.cos(b), math.sin(b)
         mount[k, 2], mount[k, 3] = math.cos(b + half), math.sin(b + half)
         mount[k, 4], mount[k, 5] = math.cos(b - half), math.sin(b - half)
-        mount[k, 6] = math.cos(half)
+        mount[k, 6], mount[k, 7] = math.cos(half), math.sin(half)
         max_range = max(max_range, mount_range[k])
     # every object as a circle: robots, then resources (their bounding circles)
     total = n + m
@@ -200,30 +201,69 @@ def sense_cones(robot_pos, robot_angle, robot_radius, mount_bearing, mount_half_
         obj[n + b, 0] = 0.25 * (corners[b, 0, 0] + corners[b, 1, 0] + corners[b, 2, 0] + corners[b, 3, 0])
         obj[n + b, 1] = 0.25 * (corners[b, 0, 1] + corners[b, 1, 1] + corners[b, 2, 1] + corners[b, 3, 1])
         obj[n + b, 2] = box_half[b] * 1.4142135623730951
+    # a grid of cells at least half a reach wide and holding some 8 objects each, objects
+    # sorted into it (a counting sort), so a robot looks only at the cells its sensors can
+    # reach: linear in the swarm, not quadratic
+    widest = robot_radius
+    for j in range(total):
+        widest = max(widest, obj[j, 2])
+    grid_reach = max_range + robot_radius + widest
+    cell = max(grid_reach / 2.0, math.sqrt(arena_w * arena_h * 8.0 / max(total, 1)), 1e-6)
+    gx, gy = int(arena_w / cell) + 1, int(arena_h / cell) + 1
+    cell_of = np.empty(total, dtype=np.int64)
+    cell_start = np.zeros(gx * gy + 1, dtype=np.int64)
+    for j in range(total):
+        c = (min(max(int(obj[j, 1] / cell), 0), gy - 1) * gx
+             + min(max(int(obj[j, 0] / cell), 0), gx - 1))
+        cell_of[j] = c
+        cell_start[c + 1] += 1
+    for c in range(gx * gy):
+        cell_start[c + 1] += cell_start[c]
+    in_cell = np.empty(total, dtype=np.int64)
+    fill = cell_start[:-1].copy()
+    for j in range(total):
+        in_cell[fill[cell_of[j]]] = j
+        fill[cell_of[j]] += 1
     # candidates of one robot, ordered by distance bucket: a counting sort, O(candidates)
     n_buckets = 16
     width = (max_range + robot_radius) / n_buckets
     near = np.empty(total, dtype=np.int64)
     bucket = np.empty(total, dtype=np.int64)
     ordered = np.empty(total, dtype=np.int64)
+    # per object, seen from the robot's centre: unit direction, and cos and sin of the widest
+    # angle by which a sensor on the rim can see it off that direction
+    view = np.empty((total, 4))
     start = np.empty(n_buckets + 1, dtype=np.int64)
     for i in range(n):
         px, py = robot_pos[i, 0], robot_pos[i, 1]
         ch, sh = math.cos(robot_angle[i]), math.sin(robot_angle[i])
         count = 0
         start[:] = 0
-        for j in range(total):
-            dx, dy = obj[j, 0] - px, obj[j, 1] - py
-            # a lower bound of the distance from any of the robot's sensors to object j
-            reach = max_range + robot_radius + obj[j, 2]
-            d2 = dx * dx + dy * dy
-            if j == i or d2 > reach * reach:
-                continue
-            lower = math.sqrt(d2) - obj[j, 2] - robot_radius
-            q = min(max(int(lower / width), 0), n_buckets - 1)
-            near[count], bucket[count] = j, q
-            start[q + 1] += 1
-            count += 1
+        x0 = min(max(int((px - grid_reach) / cell), 0), gx - 1)
+        x1 = min(max(int((px + grid_reach) / cell), 0), gx - 1)
+        y0 = min(max(int((py - grid_reach) / cell), 0), gy - 1)
+        y1 = min(max(int((py + grid_reach) / cell), 0), gy - 1)
+        for row in range(y0, y1 + 1):
+            for t in range(cell_start[row * gx + x0], cell_start[row * gx + x1 + 1]):
+                j = in_cell[t]
+                dx, dy = obj[j, 0] - px, obj[j, 1] - py
+                # a lower bound of the distance from any of the robot's sensors to object j
+                reach = max_range + robot_radius + obj[j, 2]
+                d2 = dx * dx + dy * dy
+                if j == i or d2 > reach * reach:
+                    continue
+                d = math.sqrt(d2)
+                lower = d - obj[j, 2] - robot_radius
+                q = min(max(int(lower / width), 0), n_buckets - 1)
+                spread = (obj[j, 2] + robot_radius) / d if d > 0.0 else 2.0
+                if spread < 1.0:
+                    view[j, 0], view[j, 1] = dx / d, dy / d
+                    view[j, 2], view[j, 3] = math.sqrt(1.0 - spread * spread), spread
+                else:  # it overlaps the rim: any mount may see it
+                    view[j, 0], view[j, 1], view[j, 2], view[j, 3] = 1.0, 0.0, -1.0, 0.0
+                near[count], bucket[count] = j, q
+                start[q + 1] += 1
+                count += 1
         for q in range(n_buckets):
             start[q + 1] += start[q]
         for c in range(count):
@@ -238,7 +278,7 @@ def sense_cones(robot_pos, robot_angle, robot_radius, mount_bearing, mount_half_
             ly = sh * mount[k, 2] + ch * mount[k, 3]
             rx_ = ch * mount[k, 4] - sh * mount[k, 5]
             ry_ = sh * mount[k, 4] + ch * mount[k, 5]
-            cos_half = mount[k, 6]
+            cos_half, sin_half = mount[k, 6], mount[k, 7]
             ox = px + robot_radius * dir_x
             oy = py + robot_radius * dir_y
             best = mount_range[k]
@@ -250,6 +290,11 @@ def sense_cones(robot_pos, robot_angle, robot_radius, mount_bearing, mount_half_
                 if q * width > best:
                     break  # every object left is at least this far
                 j = ordered[c]
+                # outside the cone widened by the most a rim sensor sees off the centre line:
+                # angle(direction, mount) > half fov + spread (only when that is below pi)
+                if (view[j, 2] + cos_half > 0.0 and view[j, 0] * dir_x + view[j, 1] * dir_y
+                        < cos_half * view[j, 2] - sin_half * view[j, 3]):
+                    continue
                 cx, cy, radius = obj[j, 0], obj[j, 1], obj[j, 2]
                 if (cx - ox) ** 2 + (cy - oy) ** 2 > (best + radius) ** 2:
                     continue
