@@ -92,19 +92,21 @@ def pymunk_contacts(robot_pos, robot_angle, rect, corners):
     return pairs
 
 
-def test_pickup_contacts_match_pymunk_on_random_scenes():
+@pytest.mark.parametrize("arena, n, m, scenes", [(2.5, 6, 5, 60), (12.0, 150, 120, 4)])
+def test_pickup_contacts_match_pymunk_on_random_scenes(arena, n, m, scenes):
+    """Small crowded scenes, and large ones where the resources spread over many grid cells."""
     rng = np.random.default_rng(0)
     rect = np.array([(0.13, -0.1), (0.25, -0.1), (0.25, 0.1), (0.13, 0.1)])
     found = 0
-    for _ in range(60):
-        n, m = 6, 5
-        robot_pos = rng.uniform(0, 2.5, (n, 2))
+    for _ in range(scenes):
+        robot_pos = rng.uniform(0, arena, (n, 2))
         robot_angle = rng.uniform(-math.pi, math.pi, n)
         half = rng.choice([0.2, 0.3, 0.4], m)
-        corners = box_corners(rng.uniform(0, 2.5, (m, 2)), rng.uniform(0, 2 * math.pi, m), half)
+        corners = box_corners(rng.uniform(0, arena, (m, 2)), rng.uniform(0, 2 * math.pi, m), half)
         pairs = np.zeros((n * m, 2), dtype=np.int64)
         count = pickup_contacts(robot_pos, robot_angle, rect, corners, np.full(n, -1),
-                                np.zeros(m, np.int64), np.full(m, 3), np.zeros(m, bool), pairs)
+                                np.zeros(m, np.int64), np.full(m, 3), np.zeros(m, bool),
+                                arena, arena, pairs)
         expected = pymunk_contacts(robot_pos, robot_angle, rect, corners)
         assert [tuple(p) for p in pairs[:count].tolist()] == expected
         found += count
@@ -120,7 +122,7 @@ def test_pickup_contacts_skip_busy_robots_full_and_collected_resources():
     pairs = np.zeros((9, 2), dtype=np.int64)
     count = pickup_contacts(robot_pos, robot_angle, rect, corners, np.array([-1, 0, -1]),
                             np.array([0, 2, 0]), np.array([1, 2, 1]),
-                            np.array([False, False, True]), pairs)
+                            np.array([False, False, True]), 3.0, 3.0, pairs)
     # robot 1 carries; resource 1 is full; resource 2 is collected
     assert pairs[:count].tolist() == [[0, 0], [2, 0]]
 

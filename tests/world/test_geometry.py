@@ -170,6 +170,38 @@ def test_kernel_matches_sampling_reference_on_random_scenes():
     assert kind_checked > 800
 
 
+def test_kernel_matches_sampling_reference_in_a_large_crowded_arena():
+    """Many objects over many grid cells (short cones, so each robot's reach is a few cells):
+    the candidates a robot gets from the grid are all it could see."""
+    rng = np.random.default_rng(7)
+    arena = (16.0, 16.0)
+    placed = []
+    while len(placed) < 190:
+        radius = R if len(placed) >= 40 else 0.3 * math.sqrt(2)
+        p = rng.uniform(radius, 16.0 - radius, 2)
+        if all(np.linalg.norm(p - q) > radius + r + 0.01 for q, r in placed):
+            placed.append((p, radius))
+    box_pos = np.array([p for p, _ in placed[:40]])
+    robot_pos = np.array([p for p, _ in placed[40:]])
+    robot_angle = rng.uniform(0, 2 * math.pi, len(robot_pos))
+    bearings, half_fovs, ranges = [0.0, math.pi / 2], [math.radians(7.5), math.radians(35)], [1.0, 2.0]
+    box_angle, box_half = rng.uniform(0, 2 * math.pi, 40), np.full(40, 0.3)
+    dist, kind, corners = kernel(robot_pos, robot_angle, bearings, half_fovs, ranges, box_pos,
+                                 box_angle, box_half, arena)
+    inner, outer = reference_cones(robot_pos, robot_angle, bearings, half_fovs, ranges, corners,
+                                   arena, 2e-3, brackets=((-1e-4, -2e-3), (1e-4, 2e-3)))
+    seen = 0
+    for i in range(len(robot_pos)):
+        for m in range(2):
+            hi, lo = inner[i, m, 1:].min(), outer[i, m, 1:].min()
+            if np.isfinite(dist[i, m]):
+                seen += 1
+                assert lo - 4e-3 <= dist[i, m] <= hi + 4e-3, (i, m, dist[i, m], lo, hi)
+            else:
+                assert not np.isfinite(hi) and kind[i, m] == KIND_NONE, (i, m, lo, hi)
+    assert seen > 100
+
+
 # ============================================================================ targeted cases
 HALF = math.radians(35.0)  # ultrasonic: fov 70
 ORIGIN = np.array([10.0, 10.0]) + [R, 0.0]  # sensor of a robot at (10, 10) heading +x, bearing 0

@@ -150,7 +150,7 @@ def advance(physics, sensing, cones, targets, control, actuation,
         # the step's tail needs Python only when something happens
         if has_pickup and pickup_contacts(robot_pos, robot_angle, pickup_rect, corners,
                                           attached_to, n_attached, robots_needed, collected,
-                                          pairs) > 0:
+                                          arena_w, arena_h, pairs) > 0:
             return taken, u0, STEP_NEEDS_PYTHON
         if resources_inside(corners, target_axis, target_line, target_below, collected, inside):
             return taken, u0, STEP_NEEDS_PYTHON

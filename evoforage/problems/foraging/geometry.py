@@ -167,6 +167,37 @@ def box_corners(box_pos, box_angle, box_half):
 
 
 @njit(cache=True)
+def _grid(points, cell, arena_w, arena_h):
+    """Points (rows x, y, ...) sorted into square cells of side ``cell`` over the arena (a
+    counting sort): (cells across, cells down, cell_start, in_cell); the points of cell c
+    are ``in_cell[cell_start[c]:cell_start[c + 1]]``, in index order."""
+    total = points.shape[0]
+    gx, gy = int(arena_w / cell) + 1, int(arena_h / cell) + 1
+    cell_of = np.empty(total, dtype=np.int64)
+    cell_start = np.zeros(gx * gy + 1, dtype=np.int64)
+    for j in range(total):
+        c = (min(max(int(points[j, 1] / cell), 0), gy - 1) * gx
+             + min(max(int(points[j, 0] / cell), 0), gx - 1))
+        cell_of[j] = c
+        cell_start[c + 1] += 1
+    for c in range(gx * gy):
+        cell_start[c + 1] += cell_start[c]
+    in_cell = np.empty(total, dtype=np.int64)
+    fill = cell_start[:-1].copy()
+    for j in range(total):
+        in_cell[fill[cell_of[j]]] = j
+        fill[cell_of[j]] += 1
+    return gx, gy, cell_start, in_cell
+
+
+@njit(cache=True, inline="always")
+def _cells_within(x, y, reach, cell, gx, gy):
+    """The columns x0..x1 and rows y0..y1 of the cells within ``reach`` of (x, y)."""
+    return (min(max(int((x - reach) / cell), 0), gx - 1), min(max(int((x + reach) / cell), 0), gx - 1),
+            min(max(int((y - reach) / cell), 0), gy - 1), min(max(int((y + reach) / cell), 0), gy - 1))
+
+
+@njit(cache=True)
 def sense_cones(robot_pos, robot_angle, robot_radius, mount_bearing, mount_half_fov,
                 mount_range, corners, box_half, arena_w, arena_h, out_dist, out_kind):
     """Fill ``out_dist`` (N, K) and ``out_kind`` (N, K) for K cone mounts on each of N robots.
@@ -209,21 +240,7 @@ def sense_cones(robot_pos, robot_angle, robot_radius, mount_bearing, mount_half_
         widest = max(widest, obj[j, 2])
     grid_reach = max_range + robot_radius + widest
     cell = max(grid_reach / 2.0, math.sqrt(arena_w * arena_h * 8.0 / max(total, 1)), 1e-6)
-    gx, gy = int(arena_w / cell) + 1, int(arena_h / cell) + 1
-    cell_of = np.empty(total, dtype=np.int64)
-    cell_start = np.zeros(gx * gy + 1, dtype=np.int64)
-    for j in range(total):
-        c = (min(max(int(obj[j, 1] / cell), 0), gy - 1) * gx
-             + min(max(int(obj[j, 0] / cell), 0), gx - 1))
-        cell_of[j] = c
-        cell_start[c + 1] += 1
-    for c in range(gx * gy):
-        cell_start[c + 1] += cell_start[c]
-    in_cell = np.empty(total, dtype=np.int64)
-    fill = cell_start[:-1].copy()
-    for j in range(total):
-        in_cell[fill[cell_of[j]]] = j
-        fill[cell_of[j]] += 1
+    gx, gy, cell_start, in_cell = _grid(obj, cell, arena_w, arena_h)
     # candidates of one robot, ordered by distance bucket: a counting sort, O(candidates)
     n_buckets = 16
     width = (max_range + robot_radius) / n_buckets
@@ -239,10 +256,7 @@ def sense_cones(robot_pos, robot_angle, robot_radius, mount_bearing, mount_half_
         ch, sh = math.cos(robot_angle[i]), math.sin(robot_angle[i])
         count = 0
         start[:] = 0
-        x0 = min(max(int((px - grid_reach) / cell), 0), gx - 1)
-        x1 = min(max(int((px + grid_reach) / cell), 0), gx - 1)
-        y0 = min(max(int((py - grid_reach) / cell), 0), gy - 1)
-        y1 = min(max(int((py + grid_reach) / cell), 0), gy - 1)
+        x0, x1, y0, y1 = _cells_within(px, py, grid_reach, cell, gx, gy)
         for row in range(y0, y1 + 1):
             for t in range(cell_start[row * gx + x0], cell_start[row * gx + x1 + 1]):
                 j = in_cell[t]
@@ -426,13 +440,14 @@ def _separated(ax, ay, bx, by, px, py, qx, qy):
 
 @njit(cache=True)
 def pickup_contacts(robot_pos, robot_angle, rect, corners, attached_to, n_attached,
-                    robots_needed, collected, pairs):
+                    robots_needed, collected, arena_w, arena_h, pairs):
     """(robot, resource) pairs whose pickup rectangle overlaps the resource, for free robots
     and resources that are not collected and have room for another robot, written to
     ``pairs`` in (robot, resource) order; returns their number.
 
     ``rect`` (4, 2) is the rectangle's corners in the robot's frame (x ahead). Two convex
-    quadrilaterals overlap when none of their four edge directions separates them.
+    quadrilaterals overlap when none of their four edge directions separates them. Each robot
+    looks only at the resources in the grid cells within its reach.
     """
     px = np.empty(4)
     py = np.empty(4)
@@ -443,35 +458,53 @@ def pickup_contacts(robot_pos, robot_angle, rect, corners, attached_to, n_attach
         reach = max(reach, math.sqrt(rect[c, 0] ** 2 + rect[c, 1] ** 2))
     m = corners.shape[0]
     box = np.empty((m, 3))  # centre and half diagonal
+    widest = 0.0
     for b in range(m):
         box[b, 0] = 0.5 * (corners[b, 0, 0] + corners[b, 2, 0])
         box[b, 1] = 0.5 * (corners[b, 0, 1] + corners[b, 2, 1])
         box[b, 2] = 0.5 * math.sqrt((corners[b, 2, 0] - corners[b, 0, 0]) ** 2
                                     + (corners[b, 2, 1] - corners[b, 0, 1]) ** 2)
+        widest = max(widest, box[b, 2])
+    cell = max(reach + widest, math.sqrt(arena_w * arena_h * 4.0 / max(m, 1)))
+    gx, gy, cell_start, in_cell = _grid(box, cell, arena_w, arena_h)
+    hits = np.empty(m, dtype=np.int64)
     count = 0
     for i in range(robot_pos.shape[0]):
         if attached_to[i] >= 0:
             continue
         placed = False  # the rectangle's corners, computed once something is near
-        for b in range(m):
-            if collected[b] or n_attached[b] >= robots_needed[b]:
-                continue
-            if ((box[b, 0] - robot_pos[i, 0]) ** 2 + (box[b, 1] - robot_pos[i, 1]) ** 2
-                    > (reach + box[b, 2]) ** 2):
-                continue
-            if not placed:
-                ch, sh = math.cos(robot_angle[i]), math.sin(robot_angle[i])
+        n_hits = 0
+        x0, x1, y0, y1 = _cells_within(robot_pos[i, 0], robot_pos[i, 1], reach + widest, cell,
+                                       gx, gy)
+        for row in range(y0, y1 + 1):
+            for t in range(cell_start[row * gx + x0], cell_start[row * gx + x1 + 1]):
+                b = in_cell[t]
+                if collected[b] or n_attached[b] >= robots_needed[b]:
+                    continue
+                if ((box[b, 0] - robot_pos[i, 0]) ** 2 + (box[b, 1] - robot_pos[i, 1]) ** 2
+                        > (reach + box[b, 2]) ** 2):
+                    continue
+                if not placed:
+                    ch, sh = math.cos(robot_angle[i]), math.sin(robot_angle[i])
+                    for c in range(4):
+                        px[c] = robot_pos[i, 0] + ch * rect[c, 0] - sh * rect[c, 1]
+                        py[c] = robot_pos[i, 1] + sh * rect[c, 0] + ch * rect[c, 1]
+                    placed = True
                 for c in range(4):
-                    px[c] = robot_pos[i, 0] + ch * rect[c, 0] - sh * rect[c, 1]
-                    py[c] = robot_pos[i, 1] + sh * rect[c, 0] + ch * rect[c, 1]
-                placed = True
-            for c in range(4):
-                qx[c], qy[c] = corners[b, c, 0], corners[b, c, 1]
-            if (_separated(px[0], py[0], px[1], py[1], px, py, qx, qy)
-                    or _separated(px[1], py[1], px[2], py[2], px, py, qx, qy)
-                    or _separated(qx[0], qy[0], qx[1], qy[1], px, py, qx, qy)
-                    or _separated(qx[1], qy[1], qx[2], qy[2], px, py, qx, qy)):
-                continue
-            pairs[count, 0], pairs[count, 1] = i, b
+                    qx[c], qy[c] = corners[b, c, 0], corners[b, c, 1]
+                if (_separated(px[0], py[0], px[1], py[1], px, py, qx, qy)
+                        or _separated(px[1], py[1], px[2], py[2], px, py, qx, qy)
+                        or _separated(qx[0], qy[0], qx[1], qy[1], px, py, qx, qy)
+                        or _separated(qx[1], qy[1], qx[2], qy[2], px, py, qx, qy)):
+                    continue
+                # keep this robot's hits in resource order (there are rarely two)
+                k = n_hits
+                while k > 0 and hits[k - 1] > b:
+                    hits[k] = hits[k - 1]
+                    k -= 1
+                hits[k] = b
+                n_hits += 1
+        for k in range(n_hits):
+            pairs[count, 0], pairs[count, 1] = i, hits[k]
             count += 1
     return count

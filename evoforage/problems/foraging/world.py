@@ -340,9 +340,11 @@ class ForagingWorld:
     def _after_step(self) -> None:
         """The end of a step: weld pickups, then credit collections and knock-outs."""
         if self.pickup_rect is not None:
+            w, h = self.task.arena_size
             count = pickup_contacts(self.robot_pos, self.robot_angle, self.pickup_rect,
                                     self.box_corners, self.attached_to, self.n_attached,
-                                    self.robots_needed, self.collected_mask, self._pairs)
+                                    self.robots_needed, self.collected_mask, float(w), float(h),
+                                    self._pairs)
             for robot, res in self._pairs[:count].tolist():
                 # an earlier weld of this step may have taken the robot or the last place
                 if self.attached_to[robot] < 0 and self.n_attached[res] < self.robots_needed[res]:
