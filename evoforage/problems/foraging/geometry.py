@@ -232,14 +232,14 @@ def sense_cones(robot_pos, robot_angle, robot_radius, mount_bearing, mount_half_
         obj[n + b, 0] = 0.25 * (corners[b, 0, 0] + corners[b, 1, 0] + corners[b, 2, 0] + corners[b, 3, 0])
         obj[n + b, 1] = 0.25 * (corners[b, 0, 1] + corners[b, 1, 1] + corners[b, 2, 1] + corners[b, 3, 1])
         obj[n + b, 2] = box_half[b] * 1.4142135623730951
-    # a grid of cells at least half a reach wide and holding some 8 objects each, objects
-    # sorted into it (a counting sort), so a robot looks only at the cells its sensors can
-    # reach: linear in the swarm, not quadratic
+    # a grid of cells at least a quarter of a reach wide and holding some 2 objects each,
+    # objects sorted into it (a counting sort), so a robot looks only at the cells its
+    # sensors can reach: linear in the swarm, not quadratic
     widest = robot_radius
     for j in range(total):
         widest = max(widest, obj[j, 2])
     grid_reach = max_range + robot_radius + widest
-    cell = max(grid_reach / 2.0, math.sqrt(arena_w * arena_h * 8.0 / max(total, 1)), 1e-6)
+    cell = max(grid_reach / 4.0, math.sqrt(arena_w * arena_h * 2.0 / max(total, 1)), 1e-6)
     gx, gy, cell_start, in_cell = _grid(obj, cell, arena_w, arena_h)
     # candidates of one robot, ordered by distance bucket: a counting sort, O(candidates)
     n_buckets = 16
