@@ -153,7 +153,6 @@ class ForagingWorld:
         self.gp_inputs = morphology.gp_inputs
         self.n_inputs = len(self.gp_inputs)
         self.pickup = self.morphology.has("pickup")
-        self._compiled_sensing = None  # found on the first reset
         w, h = task.arena_size
         side = task.target_side
         self.target_axis = 1 if side in ("bottom", "top") else 0
@@ -166,6 +165,13 @@ class ForagingWorld:
                                  "left": math.pi, "right": 0.0}[side]
         self.space: pymunk.Space | None = None
         self.body_io: BodyIO | None = None
+        self.pickup_rect = (next(pl for pl in morphology.plugins if pl.type_name == "pickup")
+                            .rectangle(self.params.robot_radius) if self.pickup else None)
+        self._pairs = np.zeros((self.n_robots * self.n_resources, 2), dtype=np.int64)
+        # the mounts as kernel parameters for the compiled loop (False: a plugin has none)
+        from evoforage.problems.foraging.compiled_episode import compiled_sensing
+
+        self._compiled_sensing = compiled_sensing(self) or False
 
     # ------------------------------------------------------------------ building
     @staticmethod
@@ -270,9 +276,6 @@ class ForagingWorld:
         self.ledger = CreditLedger(n, self.task.fitness, self.task.steps)
         self.step_count = 0
         self.done = False
-        self.pickup_rect = (next(pl for pl in self.morphology.plugins if pl.type_name == "pickup")
-                            .rectangle(p.robot_radius) if self.pickup else None)
-        self._pairs = np.zeros((n * m, 2), dtype=np.int64)  # pickup contacts of a step
         # body state, read and written in one C call each: records [angle, x, y, vx, vy,
         # omega] per body; rows: robots, control bodies, resources, then the static body
         if self.body_io is None or not self.body_io.bind(space):
@@ -296,10 +299,6 @@ class ForagingWorld:
         self.state = WorldState(self.robot_pos, self.robot_angle, self.params.robot_radius,
                                 self.box_corners, self.box_half, self.task.arena_size,
                                 self.target_line, self.target_axis, self.target_below)
-        if self._compiled_sensing is None:
-            from evoforage.problems.foraging.compiled_episode import compiled_sensing
-
-            self._compiled_sensing = compiled_sensing(self) or False
         self._read_state()
 
     # ------------------------------------------------------------------ state
