@@ -244,6 +244,7 @@ def sense_cones(robot_pos, robot_angle, robot_radius, mount_bearing, mount_half_
     # candidates of one robot, ordered by distance bucket: a counting sort, O(candidates)
     n_buckets = 16
     width = (max_range + robot_radius) / n_buckets
+    per_width = 1.0 / width
     near = np.empty(total, dtype=np.int64)
     bucket = np.empty(total, dtype=np.int64)
     ordered = np.empty(total, dtype=np.int64)
@@ -268,10 +269,11 @@ def sense_cones(robot_pos, robot_angle, robot_radius, mount_bearing, mount_half_
                     continue
                 d = math.sqrt(d2)
                 lower = d - obj[j, 2] - robot_radius
-                q = min(max(int(lower / width), 0), n_buckets - 1)
-                spread = (obj[j, 2] + robot_radius) / d if d > 0.0 else 2.0
+                q = min(max(int(lower * per_width), 0), n_buckets - 1)
+                per_d = 1.0 / d if d > 0.0 else np.inf
+                spread = (obj[j, 2] + robot_radius) * per_d
                 if spread < 1.0:
-                    view[j, 0], view[j, 1] = dx / d, dy / d
+                    view[j, 0], view[j, 1] = dx * per_d, dy * per_d
                     view[j, 2], view[j, 3] = math.sqrt(1.0 - spread * spread), spread
                 else:  # it overlaps the rim: any mount may see it
                     view[j, 0], view[j, 1], view[j, 2], view[j, 3] = 1.0, 0.0, -1.0, 0.0
