@@ -98,16 +98,18 @@ def _evaluation_tasks(morphology: str, task: str, robots: int, steps: int, count
 def evaluation_rates(morphology, task, robots, steps, workers, seed, step_limit) -> dict:
     from evoforage.engine.evaluators import ProcessExecutor, SerialExecutor
 
-    per_worker = 4
+    # the same episodes both ways, enough of them that the last one's tail barely counts
+    per_worker = 8
     tasks = _evaluation_tasks(morphology, task, robots, steps, per_worker * workers, seed)
     scale = step_limit / steps  # evaluations of the full step limit, worst case
 
+    def timed(executor) -> tuple[float, list]:
+        start = time.perf_counter()
+        outcomes = executor.map(bench_task, tasks)
+        return (time.perf_counter() - start) / len(tasks) * scale, outcomes
+
     serial = SerialExecutor()
     serial.map(bench_task, tasks[:1])  # warm
-    start = time.perf_counter()
-    serial.map(bench_task, tasks[:per_worker])
-    serial_s = (time.perf_counter() - start) / per_worker * scale
-
     with ProcessExecutor(workers) as pool:
         # start every worker and load its compiled kernels before timing
         warmed: set[int] = set()
@@ -115,9 +117,13 @@ def evaluation_rates(morphology, task, robots, steps, workers, seed, step_limit)
             warmed |= {o.value["pid"] for o in pool.map(bench_task, tasks[:2 * workers]) if o.ok}
             if len(warmed) >= workers:
                 break
-        start = time.perf_counter()
-        outcomes = pool.map(bench_task, tasks)
-        parallel_s = (time.perf_counter() - start) / len(tasks) * scale
+        # serial and parallel rounds in turn, the faster of two each: the host's speed drifts
+        serial_s, parallel_s, outcomes = math.inf, math.inf, []
+        for _ in range(2):
+            serial_s = min(serial_s, timed(serial)[0])
+            seconds, round_outcomes = timed(pool)
+            parallel_s = min(parallel_s, seconds)
+            outcomes += round_outcomes
     failed = [o.error for o in outcomes if not o.ok]
     if failed:
         raise RuntimeError(f"benchmark evaluation failed: {failed[0]}")
