@@ -66,6 +66,7 @@ def _call_each_body(typingctx, function, space, iterator, data):
         return context.get_dummy_value()
     return types.void(types.uint64, types.uint64, types.uint64, types.uint64), codegen
 
+
 class _Batch:
     """A pymunk batch buffer over a numpy array, and the iterator's argument struct."""
 
@@ -107,11 +108,9 @@ class BodyIO:
         self.addresses = np.array([self.space_address, _STEP, _EACH_BODY, _GET,
                                    address(self._read.data), _SET, address(self._write.data)],
                                   dtype=np.uint64)
-        self._read.count[0] = 0
         if len(space.bodies) + 2 > self._raw.shape[0] // 6:
             return False
-        _call(self.addresses)
-        self.rows = int(self._read.count[0]) // 6
+        self.rows = int(_read_bodies(self.addresses, self._read.count)) // 6
         self.state = self._raw[:self.rows * 6].reshape(self.rows, 6)
         self.velocities = self._velocities[:self.rows * 3].reshape(self.rows, 3)
         return True
@@ -124,8 +123,11 @@ class BodyIO:
 
 
 @njit(cache=True)
-def _call(addresses):
+def _read_bodies(addresses, read_count):
+    """Read every body into the read buffer; returns the number of floats read."""
+    read_count[0] = 0
     _call_each_body(addresses[EACH_BODY], addresses[SPACE], addresses[GET], addresses[READ_DATA])
+    return read_count[0]
 
 
 @njit(cache=True)
@@ -137,9 +139,7 @@ def step(addresses, dt):
 @njit(cache=True)
 def pull(addresses, read_count, rows):
     """Read every body's (angle, x, y, vx, vy, omega) into the read buffer."""
-    read_count[0] = 0
-    _call_each_body(addresses[EACH_BODY], addresses[SPACE], addresses[GET], addresses[READ_DATA])
-    if read_count[0] != 6 * rows:
+    if _read_bodies(addresses, read_count) != 6 * rows:
         raise RuntimeError("the space's bodies changed after BodyIO was made")
 
 
