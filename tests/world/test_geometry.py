@@ -98,7 +98,7 @@ def kernel(robot_pos, robot_angle, bearings, half_fovs, ranges, box_pos=(), box_
     dist, kind = np.empty((n, k)), np.empty((n, k), dtype=np.int64)
     sense_cones(robot_pos, robot_angle, R, np.asarray(bearings, float),
                 np.asarray(half_fovs, float), np.asarray(ranges, float), corners, box_half,
-                float(arena[0]), float(arena[1]), dist, kind)
+                float(arena[0]), float(arena[1]), np.ones(n, dtype=bool), dist, kind)
     return dist, kind, corners
 
 

@@ -7,7 +7,9 @@ same kernels, for as many steps as it can, and hands back to Python at the end o
 needs Python: a pickup to weld, a resource entering or leaving the target area, the step
 limit, or the random stream running dry. Python then runs the step's tail
 (``world._after_step()``) exactly as :meth:`~ForagingWorld.step` does. So an episode here is
-bit for bit the episode of the reference loop (``tests/world/test_compiled_episode.py``).
+bit for bit the episode of the reference loop (``tests/world/test_compiled_episode.py``); only
+the readings of robots carrying a resource, which no tree reads, are not computed (their rows
+of ``world.inputs`` keep older values).
 
 It applies when every sensor of the morphology has ``compiled_mounts()`` (all built-ins
 do) and the controller has ``compiled_control()`` (:class:`TreeTeamController` with the numba
@@ -126,17 +128,18 @@ def advance(physics, sensing, cones, targets, control, actuation,
     while True:
         if need and uniforms.shape[0] - u0 < need:
             return taken, u0, NEED_UNIFORMS
-        # sense, as the plugins' measure() calls would
+        # sense, as the plugins' measure() calls would, for the robots whose trees run (the
+        # readings of a robot carrying a resource are read by nothing)
+        for i in range(n):
+            active[i] = attached_to[i] < 0
         if c_bearing.shape[0]:
             cone_readings(robot_pos, robot_angle, robot_radius, c_bearing, c_half_fov, c_range,
                           c_dead_zone, c_report_kind, c_column, corners, box_half, arena_w,
-                          arena_h, dist, kind, inputs)
+                          arena_h, active, dist, kind, inputs)
         if t_radius.shape[0]:
             target_readings(robot_pos, target_axis, target_line, target_below, t_radius,
-                            t_threshold, t_column, inputs)
+                            t_threshold, t_column, active, inputs)
         # act: the trees of the robots not carrying a resource
-        for i in range(n):
-            active[i] = attached_to[i] < 0
         u0 = _evaluate(packed, robot_program, inputs, active, uniforms, u0, drives)
         # step the physics
         actuate(drives, records, attached_to, lo, hi, max_speed, turn_scale, target_direction,

@@ -199,8 +199,10 @@ def _cells_within(x, y, reach, cell, gx, gy):
 
 @njit(cache=True)
 def sense_cones(robot_pos, robot_angle, robot_radius, mount_bearing, mount_half_fov,
-                mount_range, corners, box_half, arena_w, arena_h, out_dist, out_kind):
-    """Fill ``out_dist`` (N, K) and ``out_kind`` (N, K) for K cone mounts on each of N robots.
+                mount_range, corners, box_half, arena_w, arena_h, measured, out_dist, out_kind):
+    """Fill ``out_dist`` (N, K) and ``out_kind`` (N, K) for K cone mounts on each of N robots;
+    rows of robots whose ``measured`` is False are left as they are (every robot is still
+    an object the others see).
 
     ``out_dist`` is ``inf`` and ``out_kind`` KIND_NONE where the sector holds nothing.
 
@@ -253,6 +255,8 @@ def sense_cones(robot_pos, robot_angle, robot_radius, mount_bearing, mount_half_
     view = np.empty((total, 4))
     start = np.empty(n_buckets + 1, dtype=np.int64)
     for i in range(n):
+        if not measured[i]:
+            continue
         px, py = robot_pos[i, 0], robot_pos[i, 1]
         ch, sh = math.cos(robot_angle[i]), math.sin(robot_angle[i])
         count = 0
@@ -355,17 +359,20 @@ def sense_cones(robot_pos, robot_angle, robot_radius, mount_bearing, mount_half_
 @njit(cache=True)
 def cone_readings(robot_pos, robot_angle, robot_radius, mount_bearing, mount_half_fov,
                   mount_range, dead_zone, report_kind, column, corners, box_half, arena_w,
-                  arena_h, dist, kind, out):
+                  arena_h, measured, dist, kind, out):
     """Cone sensor records in one pass: value, distance, bearing, kind of mount ``k`` go to
     ``out[:, column[k]]``.
 
     value = 1 - (d - dead_zone) / (range - dead_zone), clipped to [0, 1]; 0 with nothing in
     view, when the distance column holds the range. A mount whose ``report_kind`` is False
-    reports kind 0. ``dist`` and ``kind`` (N, K) are scratch.
+    reports kind 0. Only the rows of robots whose ``measured`` is True are written. ``dist``
+    and ``kind`` (N, K) are scratch.
     """
     sense_cones(robot_pos, robot_angle, robot_radius, mount_bearing, mount_half_fov,
-                mount_range, corners, box_half, arena_w, arena_h, dist, kind)
+                mount_range, corners, box_half, arena_w, arena_h, measured, dist, kind)
     for i in range(dist.shape[0]):
+        if not measured[i]:
+            continue
         for k in range(dist.shape[1]):
             d = dist[i, k]
             c = column[k]
@@ -396,10 +403,12 @@ def footprint_fraction(signed_depth, radius: float) -> np.ndarray:
 
 
 @njit(cache=True)
-def target_readings(robot_pos, axis, line, below, radius, threshold, column, out):
+def target_readings(robot_pos, axis, line, below, radius, threshold, column, measured, out):
     """Target-area records of mount ``k`` in ``out[:, column[k]]``: value = fraction >=
-    threshold, raw = the fraction."""
+    threshold, raw = the fraction; only for robots whose ``measured`` is True."""
     for i in range(robot_pos.shape[0]):
+        if not measured[i]:
+            continue
         coord = robot_pos[i, axis]
         depth = line - coord if below else coord - line
         for k in range(radius.shape[0]):

@@ -188,10 +188,11 @@ class ConeSensor(Sensor):
         if self._dist.shape[0] != n:
             self._dist = np.empty((n, self.n_mounts))
             self._kind = np.empty((n, self.n_mounts), dtype=np.int64)
+            self._every_robot = np.ones(n, dtype=np.bool_)
         cone_readings(state.robot_pos, state.robot_angle, state.robot_radius, self.bearing,
                       self.half_fov, self.range, self.dead_zone, self._report_kind,
                       self._columns, state.box_corners, state.box_half, state.arena_size[0],
-                      state.arena_size[1], self._dist, self._kind, out)
+                      state.arena_size[1], self._every_robot, self._dist, self._kind, out)
 
     def compiled_mounts(self):
         return [ConeMounts(self.bearing, self.half_fov, self.range, self.dead_zone,
