@@ -22,7 +22,7 @@ import numpy as np
 from numba import njit
 
 from evoforage.problems.foraging.chipmunk import pull, push, step
-from evoforage.problems.foraging.fast_trees import _evaluate
+from evoforage.problems.foraging.fast_trees import _NO_UNIFORMS, _evaluate
 from evoforage.problems.foraging.geometry import (
     box_corners_into, cone_readings, pickup_contacts, resources_inside, target_readings,
 )
@@ -100,7 +100,7 @@ def run_compiled(world, control, limit: int) -> None:
             stream.reserve(need)
         steps, stream.pos, reason = advance(
             physics, sensing, cones, targets,
-            (packed, robot_program, stream.buffer if need else np.zeros(0), stream.pos, need,
+            (packed, robot_program, stream.buffer if need else _NO_UNIFORMS, stream.pos, need,
              drives), actuation, events, world.step_count, limit)
         world.step_count += steps
         if reason == STEP_NEEDS_PYTHON:

@@ -166,6 +166,16 @@ def box_corners(box_pos, box_angle, box_half):
     return box_corners_into(box_pos, box_angle, box_half, np.empty((box_pos.shape[0], 4, 2)))
 
 
+@njit(cache=True, inline="always")
+def _bounding_circles(corners, out):
+    """Each square's centre and half diagonal (its bounding circle) into ``out`` (M, 3)."""
+    for b in range(corners.shape[0]):
+        out[b, 0] = 0.5 * (corners[b, 0, 0] + corners[b, 2, 0])
+        out[b, 1] = 0.5 * (corners[b, 0, 1] + corners[b, 2, 1])
+        out[b, 2] = 0.5 * math.sqrt((corners[b, 2, 0] - corners[b, 0, 0]) ** 2
+                                    + (corners[b, 2, 1] - corners[b, 0, 1]) ** 2)
+
+
 @njit(cache=True)
 def _grid(points, cell, arena_w, arena_h):
     """Points (rows x, y, ...) sorted into square cells of side ``cell`` over the arena (a
@@ -230,10 +240,7 @@ def sense_cones(robot_pos, robot_angle, robot_radius, mount_bearing, mount_half_
     obj = np.empty((total, 3))
     for j in range(n):
         obj[j, 0], obj[j, 1], obj[j, 2] = robot_pos[j, 0], robot_pos[j, 1], robot_radius
-    for b in range(m):
-        obj[n + b, 0] = 0.25 * (corners[b, 0, 0] + corners[b, 1, 0] + corners[b, 2, 0] + corners[b, 3, 0])
-        obj[n + b, 1] = 0.25 * (corners[b, 0, 1] + corners[b, 1, 1] + corners[b, 2, 1] + corners[b, 3, 1])
-        obj[n + b, 2] = box_half[b] * 1.4142135623730951
+    _bounding_circles(corners, obj[n:])
     # a grid of cells at least a quarter of a reach wide and holding some 2 objects each,
     # objects sorted into it (a counting sort), so a robot looks only at the cells its
     # sensors can reach: linear in the swarm, not quadratic
@@ -468,13 +475,10 @@ def pickup_contacts(robot_pos, robot_angle, rect, corners, attached_to, n_attach
     for c in range(4):
         reach = max(reach, math.sqrt(rect[c, 0] ** 2 + rect[c, 1] ** 2))
     m = corners.shape[0]
-    box = np.empty((m, 3))  # centre and half diagonal
+    box = np.empty((m, 3))
+    _bounding_circles(corners, box)
     widest = 0.0
     for b in range(m):
-        box[b, 0] = 0.5 * (corners[b, 0, 0] + corners[b, 2, 0])
-        box[b, 1] = 0.5 * (corners[b, 0, 1] + corners[b, 2, 1])
-        box[b, 2] = 0.5 * math.sqrt((corners[b, 2, 0] - corners[b, 0, 0]) ** 2
-                                    + (corners[b, 2, 1] - corners[b, 0, 1]) ** 2)
         widest = max(widest, box[b, 2])
     cell = max(reach + widest, math.sqrt(arena_w * arena_h * 4.0 / max(m, 1)))
     gx, gy, cell_start, in_cell = _grid(box, cell, arena_w, arena_h)

@@ -147,6 +147,13 @@ class Sensor:
     def install(self, world: "ForagingWorld") -> None:
         """Add physics of the sensor's own to a freshly built world (optional)."""
 
+    def every_robot(self, n: int) -> np.ndarray:
+        """An all-True mask of ``n`` robots (kernels take which robots to measure), kept."""
+        mask = getattr(self, "_every_robot", None)
+        if mask is None or mask.shape[0] != n:
+            mask = self._every_robot = np.ones(n, dtype=np.bool_)
+        return mask
+
     def compiled_mounts(self) -> list[ConeMounts | TargetMounts] | None:
         """The mounts as built-in kernel parameters, in input order, or None when only
         :meth:`measure` can compute them (then episodes step through Python)."""
@@ -188,11 +195,10 @@ class ConeSensor(Sensor):
         if self._dist.shape[0] != n:
             self._dist = np.empty((n, self.n_mounts))
             self._kind = np.empty((n, self.n_mounts), dtype=np.int64)
-            self._every_robot = np.ones(n, dtype=np.bool_)
         cone_readings(state.robot_pos, state.robot_angle, state.robot_radius, self.bearing,
                       self.half_fov, self.range, self.dead_zone, self._report_kind,
                       self._columns, state.box_corners, state.box_half, state.arena_size[0],
-                      state.arena_size[1], self._every_robot, self._dist, self._kind, out)
+                      state.arena_size[1], self.every_robot(n), self._dist, self._kind, out)
 
     def compiled_mounts(self):
         return [ConeMounts(self.bearing, self.half_fov, self.range, self.dead_zone,

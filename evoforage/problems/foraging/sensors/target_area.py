@@ -31,15 +31,11 @@ class TargetAreaSensor(Sensor):
         self.radius = np.array([c.radius for c in self.configs], dtype=np.float64)
         self.threshold = np.array([c.threshold for c in self.configs], dtype=np.float64)
         self._columns = np.arange(self.n_mounts)
-        self._every_robot = np.ones(0, dtype=np.bool_)
 
     def measure(self, state, out):
-        n = state.robot_pos.shape[0]
-        if self._every_robot.shape[0] != n:
-            self._every_robot = np.ones(n, dtype=np.bool_)
         target_readings(state.robot_pos, state.target_axis, state.target_line,
                         state.target_below, self.radius, self.threshold, self._columns,
-                        self._every_robot, out)
+                        self.every_robot(state.robot_pos.shape[0]), out)
 
     def compiled_mounts(self):
         return [TargetMounts(self.radius, self.threshold)]
