@@ -195,7 +195,7 @@ def cmd_bench(args) -> int:
 
 
 def register(subparsers) -> None:
-    from evoforage.cli import _positive
+    from evoforage.argtypes import positive_int as _positive
 
     bench = subparsers.add_parser("bench", help="measure the evaluation path against bare physics")
     bench.add_argument("--morphology", default="3U")

@@ -1,209 +1,140 @@
-"""The ``evoforage`` command line: parse, load configuration, call a problem, print.
+"""The ``evoforage`` command line: parse, resolve through a problem plugin, run, print.
+
+The generic commands (evolve, sweep, report, show, replay, plot, bench) work for every
+installed problem; each problem also has its own group, ``evoforage NAME ...`` (its
+``evolve`` and its own commands). Foraging is the default problem, and its own commands
+(``simulate``) are also at the top level.
 
 Exit codes: 0 success, 1 an unexpected error, 2 bad input (a configuration error names the
-file, line and field).
+file, line and field), 130 interrupted.
 """
 
 from __future__ import annotations
 
 import argparse
-import json
 import sys
 from pathlib import Path
 
+from evoforage.argtypes import positive_int, seed as seed_type
 from evoforage.errors import ConfigError, StoreError
+from evoforage.store import DEFAULT_DB
 
-DEFAULT_DB = "runs/evoforage.db"
-
-
-from evoforage.progress import fmt as _fmt, print_json as _print_json  # noqa: E402
-
-
-# ---------------------------------------------------------------------------- simulate
-def _replay_controller(spec: str, db: str):
-    """``run:ID``: the best team the run evaluated (or its best individual, cloned)."""
-    from evoforage.problems.foraging.controllers import TreeTeamController
-    from evoforage.problems.foraging.problem import ForagingExperiment
-    from evoforage.problems.foraging.config import morphology_from_text
-    from evoforage.store.db import RunStore
-
-    try:
-        run_id = int(spec.split(":", 1)[1])
-    except ValueError:
-        raise ConfigError("--controller", None, "", f"expected run:RUN_ID, got {spec!r}") from None
-    with RunStore(db, read_only=True) as store:
-        run = store.run(run_id)
-        exp = ForagingExperiment.from_stored(run["config"])
-        row = store.conn.execute(
-            "SELECT generation, members FROM evaluations WHERE run_id = ? AND failed = 0"
-            " ORDER BY team_fitness DESC, generation DESC LIMIT 1", (run_id,)).fetchone()
-        if row is None:
-            raise StoreError(f"run {run_id} has no successful evaluation to replay")
-        members = json.loads(row["members"])
-        trees = {r["idx"]: r["tree"] for r in store.conn.execute(
-            "SELECT idx, tree FROM individuals WHERE run_id = ? AND generation = ?",
-            (run_id, row["generation"]))}
-    team = [trees[m] for m in members]
-    morph = morphology_from_text(exp.morphology_yaml, exp.morphology_name)
-    return TreeTeamController(morph, team, max_depth=exp.gp.max_depth,
-                              pset_options=exp.primitives.model_dump()), exp, morph
-
-
-def cmd_simulate(args) -> int:
-    from evoforage.problems.foraging.config import load_morphology, load_task, with_overrides
-    from evoforage.problems.foraging.controllers import make_controller
-    from evoforage.problems.foraging.render import GifRecorder, render_png
-    from evoforage.problems.foraging.world import ForagingWorld
-
-    if args.controller.startswith("run:"):
-        controller, exp, morph = _replay_controller(args.controller, args.db)
-        task = load_task(args.task) if args.task else exp.task
-        if args.morphology:
-            other = load_morphology(args.morphology)
-            if other.source_text != morph.source_text:
-                print(f"note: replaying with the run's morphology {morph.name}", file=sys.stderr)
-    else:
-        if not args.morphology:
-            raise ConfigError("<command line>", None, "MORPHOLOGY", "a morphology file is required")
-        morph = load_morphology(args.morphology)
-        task = load_task(args.task or "small")
-        controller = make_controller(args.controller, morph)
-    task = with_overrides(task, steps=args.steps, robots=args.robots)
-    if args.controller.startswith("run:") and len(controller.tree_strings) > 1:
-        controller.set_trees([controller.tree_strings[i % len(controller.tree_strings)]
-                              for i in range(task.robots)])
-    world = ForagingWorld(task, morph)
-    recorder = None
-    if args.render and args.render.lower().endswith(".gif"):
-        recorder = GifRecorder(every=max(1, task.steps // 150))
-    result = world.run_episode(controller, seed=args.seed, on_step=recorder)
-    if args.render:
-        Path(args.render).parent.mkdir(parents=True, exist_ok=True)
-        if recorder is not None:
-            recorder.save(args.render)
-        else:
-            render_png(world, args.render)
-    out = result.to_dict()
-    if args.json:
-        out.pop("events")
-        out.update({"morphology": morph.name, "task": task.name, "controller": args.controller,
-                    "events": len(result.events)})
-        _print_json(out)
-    else:
-        total = sum(task.resources.values())
-        got = sum(result.collected.values())
-        print(f"{morph.name} on {task.name}, controller {args.controller}, seed {args.seed}")
-        print(f"  steps {result.steps}{' (all collected)' if result.finished else ''}")
-        print(f"  collected {got}/{total}  {result.collected}   knocked out {result.knocked_out}")
-        print(f"  team fitness {result.team_fitness:.2f}   "
-              f"individual fitness max {max(result.individual_fitness):.2f} "
-              f"sum {sum(result.individual_fitness):.2f}")
-        if args.render:
-            print(f"  rendered to {args.render}")
-    return 0
+DEFAULT_PROBLEM = "foraging"
 
 
 # ---------------------------------------------------------------------------- evolve
 def cmd_evolve(args) -> int:
-    from evoforage.driver import check_resumable
+    from evoforage.driver import check_resumable, create_run
+    from evoforage.problems import get_problem
     from evoforage.progress import evolve_with_progress, print_run_summary
-    from evoforage.problems.foraging.problem import (ForagingExperiment, ForagingProblem,
-                                                     resolve_experiment)
     from evoforage.store.db import RunStore
 
+    plugin = get_problem(args.problem) if args.problem else None
     if args.resume is not None:
         store = RunStore(args.db)
-        run = check_resumable(store, args.resume)
-        exp = ForagingExperiment.from_stored(run["config"])
+        run = check_resumable(store, args.resume, plugin.name if args.problem_given else None)
+        plugin = get_problem(run["problem"])
+        exp = plugin.from_stored(run["config"])
         run_id = args.resume
-        if args.workers or args.executor:
-            exp = exp.model_copy(update={"executor": exp.executor.model_copy(update={
-                k: v for k, v in (("kind", args.executor), ("workers", args.workers)) if v})})
+        overrides = {k: v for k, v in (("kind", args.executor), ("workers", args.workers),
+                                       ("scheduler", args.scheduler)) if v}
+        if overrides:
+            exp = exp.model_copy(update={"executor": exp.executor.model_copy(update=overrides)})
     else:
-        exp = resolve_experiment(args.config, morphology=args.morphology, task=args.task,
-                                 preset=args.preset, seed=args.seed, population=args.pop,
-                                 generations=args.gens, steps=args.steps, robots=args.robots,
-                                 executor=args.executor, workers=args.workers,
-                                 scheduler=args.scheduler, composition=args.teams,
-                                 selection=args.selection)
-        run_id = None
+        options = {k: v for k, v in vars(args).items() if v is not None}
+        exp = plugin.resolve(args.config, options)
         store = RunStore(args.db)  # opened only once the configuration is known to be good
-    problem = ForagingProblem(exp)
-    if run_id is None:
-        run_id = create_foraging_run(store, exp)
-    executor = (exp.executor.kind, exp.executor.workers, exp.executor.scheduler)
-    summary = evolve_with_progress(problem, exp.gp, store, run_id, executor, seed=exp.seed,
-                                   resume=args.resume is not None, quiet=args.quiet)
+        run_id = create_run(store, plugin, exp)
+    summary = evolve_with_progress(plugin.make_problem(exp), exp.gp, store, run_id,
+                                   exp.executor, seed=exp.seed, resume=args.resume is not None,
+                                   quiet=args.quiet, teams=plugin.has_teams)
     store.close()
-    title = (f"{exp.morphology_name} on {exp.task.name}, {exp.teams.composition} teams, "
-             f"{exp.teams.selection} selection, seed {exp.seed}")
-    print_run_summary(summary, title, exp.gp.generations, args.json)
+    print_run_summary(summary, plugin.title(exp), exp.gp.generations, args.json)
     return 0
 
 
-def create_foraging_run(store, exp) -> int:
-    from evoforage.driver import package_versions
+def add_evolve_arguments(parser: argparse.ArgumentParser, plugin) -> None:
+    """The generic ``evolve`` flags, then the problem's own."""
+    plugin.add_arguments(parser)
+    g = parser.add_argument_group("evolution (every problem)")
+    g.add_argument("--config", metavar="EXPERIMENT.yaml",
+                   help="experiment file; flags override it")
+    g.add_argument("--preset", choices=list(plugin.presets),
+                   help=f"sizes from CI smoke to the published scale (default "
+                        f"{plugin.default_preset})")
+    g.add_argument("--pop", type=positive_int, help="population (default: the preset's)")
+    g.add_argument("--gens", type=positive_int, help="generations (default: the preset's)")
+    g.add_argument("--seed", type=seed_type, help="the run's seed, 0 .. 2**63-1 (default 1)")
+    g.add_argument("--executor", choices=["serial", "process", "dask"],
+                   help="where evaluations run (default process)")
+    g.add_argument("--workers", type=positive_int,
+                   help="worker processes (default: one per core)")
+    g.add_argument("--scheduler", metavar="tcp://HOST:PORT",
+                   help="an existing dask scheduler (default: a local cluster)")
+    g.add_argument("--db", default=DEFAULT_DB, help=f"run database (default {DEFAULT_DB})")
+    g.add_argument("--resume", type=int, metavar="RUN_ID",
+                   help="continue an interrupted run from its last finished generation")
+    g.add_argument("--json", action="store_true", help="print the summary as JSON")
+    g.add_argument("--quiet", action="store_true", help="no progress bar")
+    parser.set_defaults(func=cmd_evolve)
 
-    return store.create_run(
-        problem="foraging", config=exp.stored_config(), seed=exp.seed,
-        generations=exp.gp.generations, versions=package_versions(),
-        morphology=exp.morphology_name, task=exp.task.name,
-        team_composition=exp.teams.composition, selection_level=exp.teams.selection,
-        preset=exp.preset, morphology_yaml=exp.morphology_yaml)
 
-
+# ---------------------------------------------------------------------------- sweep
 def cmd_sweep(args) -> int:
     from evoforage.analysis.data import open_db, study_table
-    from evoforage.driver import summarise_run
-    from evoforage.problems.foraging.problem import ForagingProblem
-    from evoforage.problems.foraging.study import load_study, run_key
-    from evoforage.progress import evolve_with_progress
+    from evoforage.config import load_yaml
+    from evoforage.driver import create_run, summarise_run, sweep_plan
+    from evoforage.problems import get_problem
+    from evoforage.progress import evolve_with_progress, print_json
     from evoforage.store.db import RunStore
 
-    study, experiments = load_study(args.study)  # the whole grid is validated first
+    loaded = load_yaml(args.study)
+    if not isinstance(loaded.data, dict):
+        raise ConfigError(loaded.source, 1, "", "a study file must be a mapping")
+    problem_name = loaded.data.get("problem", DEFAULT_PROBLEM)
+    if not isinstance(problem_name, str):
+        raise ConfigError(loaded.source, loaded.line_of(("problem",)), "problem",
+                          "expected a problem name")
+    plugin = get_problem(problem_name)
+    name, experiments = plugin.load_study(loaded)  # the whole grid is validated first
     store = RunStore(args.db)
-    existing = {}  # per configuration: a finished run if there is one, else the latest
-    for run in store.runs():
-        if run["problem"] == "foraging":
-            key = run_key(run["config"])
-            if existing.get(key, {}).get("status") != "finished":
-                existing[key] = run
     summaries = []
-    for k, exp in enumerate(experiments, 1):
+    plan = sweep_plan(store, plugin, experiments)
+    for k, (exp, run) in enumerate(plan, 1):
         if args.workers:
             exp = exp.model_copy(update={"executor": exp.executor.model_copy(
                 update={"workers": args.workers})})
-        run = existing.get(run_key(exp.stored_config()))
-        label = (f"[{k}/{len(experiments)}] {exp.morphology_name} {exp.task.name} "
-                 f"{exp.teams.composition}/{exp.teams.selection} seed {exp.seed}")
+        labels = plugin.labels(exp)
+        label = f"[{k}/{len(plan)}] " + " ".join(labels.values()) + f" seed {exp.seed}"
         if run is not None and run["status"] == "finished":
             print(f"{label}: finished before (run {run['run_id']}), skipped", file=sys.stderr)
             summaries.append(summarise_run(store, run["run_id"]).to_dict())
             continue
         resume = run is not None
-        run_id = run["run_id"] if resume else create_foraging_run(store, exp)
+        run_id = run["run_id"] if resume else create_run(store, plugin, exp)
         print(f"{label}: {'resuming' if resume else 'starting'} run {run_id}", file=sys.stderr)
-        summary = evolve_with_progress(ForagingProblem(exp), exp.gp, store, run_id,
-                                       (exp.executor.kind, exp.executor.workers,
-                                        exp.executor.scheduler),
-                                       seed=exp.seed, resume=resume, quiet=args.quiet,
-                                       study=(k - 1, len(experiments), label))
+        summary = evolve_with_progress(plugin.make_problem(exp), exp.gp, store, run_id,
+                                       exp.executor, seed=exp.seed, resume=resume,
+                                       quiet=args.quiet, study=(k - 1, len(plan), label),
+                                       teams=plugin.has_teams)
         summaries.append(summary.to_dict())
     store.close()
     ids = [s["run_id"] for s in summaries]
-    table = study_table(open_db(args.db), ids)
+    table = study_table(open_db(args.db), ids) if plugin.name == "foraging" else None
     if args.json:
-        _print_json({"study": study.name, "runs": summaries,
-                     "table": table.to_dict(orient="records")})
+        print_json({"study": name, "runs": summaries,
+                    "table": [] if table is None else table.to_dict(orient="records")})
     else:
-        print(f"study {study.name}: {len(summaries)} runs in {args.db}")
-        print(table.to_string(index=False, float_format=lambda x: f"{x:.2f}"))
+        print(f"study {name}: {len(summaries)} runs in {args.db}")
+        if table is not None:
+            print(table.to_string(index=False, float_format=lambda x: f"{x:.2f}"))
     return 0
 
 
 # ---------------------------------------------------------------------------- report / show
 def cmd_report(args) -> int:
-    from evoforage.analysis.report import report_rows, group_rows
+    from evoforage.analysis.report import group_rows, report_rows
+    from evoforage.progress import fmt, print_json
     from evoforage.store.db import RunStore
 
     if args.study:
@@ -212,21 +143,23 @@ def cmd_report(args) -> int:
         table = study_table(open_db(args.db))
         if not table.empty:
             order = table[table.task == "large"].sort_values("team_mean", ascending=False)
-            rank = {m: i for i, m in enumerate(order.morphology)}
+            rank = {m: i for i, m in enumerate(dict.fromkeys(order.morphology))}
             table = table.sort_values(["morphology", "task"], key=lambda col: col.map(
                 rank).fillna(len(rank)) if col.name == "morphology" else col.map(
-                {"small": 0, "medium": 1, "large": 2}).fillna(3))
+                {"small": 0, "medium": 1, "large": 2}).fillna(3), kind="stable")
         if args.json:
-            _print_json(table.to_dict(orient="records"))
+            print_json(table.to_dict(orient="records"))
         else:
             print("max fitness at the last generation, mean ± std over seeds "
                   "(morphologies sorted by the large task's team fitness)")
             print(table.to_string(index=False, float_format=lambda x: f"{x:.2f}"))
         return 0
     with RunStore(args.db, read_only=True) as store:
-        rows = report_rows(store)
+        rows, damaged = report_rows(store)
+    for line in damaged:
+        print(f"warning: {line}", file=sys.stderr)
     if args.json:
-        _print_json(rows)
+        print_json(rows)
         return 0
     if not rows:
         print(f"no runs in {args.db}")
@@ -234,61 +167,130 @@ def cmd_report(args) -> int:
     from rich.console import Console
     from rich.table import Table
 
-    table = Table(title=f"runs in {args.db}")
-    for col in ("run", "problem", "morphology", "task", "teams", "gens", "status", "best team",
-                "final team", "best indiv", "final indiv"):
-        table.add_column(col, justify="right" if col not in ("problem", "morphology", "task",
-                                                               "teams", "status") else "left")
-    for r in rows:
-        table.add_row(str(r["run_id"]), r["problem"], r["morphology"] or "-", r["task"] or "-",
-                      r["team_mode"] or "-", str(r["generations_done"]), r["status"],
-                      _fmt(r["best_team_fitness"]), _fmt(r["final_team_fitness"]),
-                      _fmt(r["best_individual_fitness"]), _fmt(r["final_individual_fitness"]))
+    def labels(r):
+        return " ".join(str(v) for v in r["labels"].values())
+
     console = Console()
+    table = Table(title=f"runs in {args.db}")
+    for col in ("run", "problem", "labels", "config", "gens", "status", "best", "final",
+                "best team", "final team", "retried"):
+        table.add_column(col, justify="right" if col in ("run", "gens", "best", "final",
+                                                         "best team", "final team",
+                                                         "retried") else "left")
+    for r in rows:
+        table.add_row(str(r["run_id"]), r["problem"], labels(r), r["fingerprint"],
+                      f"{r['generations_done']}/{r['generations_planned']}", r["status"],
+                      fmt(r["best_individual_fitness"]), fmt(r["final_individual_fitness"]),
+                      fmt(r["best_team_fitness"]), fmt(r["final_team_fitness"]),
+                      str(r["retried_evaluations"]))
     console.print(table)
     groups = group_rows(rows)
     if groups:
-        gt = Table(title="across runs of the same morphology and task (best fitness)")
-        for col in ("problem", "morphology", "task", "teams", "runs", "team mean ± std",
-                    "individual mean ± std"):
+        gt = Table(title="across the seeds of one configuration (best fitness)")
+        for col in ("problem", "labels", "config", "runs", "individual mean ± std",
+                    "team mean ± std"):
             gt.add_column(col)
         for g in groups:
-            gt.add_row(g["problem"], g["morphology"] or "-", g["task"] or "-", g["team_mode"] or "-",
-                       str(g["runs"]), f"{_fmt(g['team_mean'])} ± {_fmt(g['team_std'])}",
-                       f"{_fmt(g['individual_mean'])} ± {_fmt(g['individual_std'])}")
+            gt.add_row(g["problem"], labels(g), g["fingerprint"], str(g["runs"]),
+                       f"{fmt(g['individual_mean'])} ± {fmt(g['individual_std'])}",
+                       f"{fmt(g['team_mean'])} ± {fmt(g['team_std'])}"
+                       if g["team_mean"] is not None else "-")
         console.print(gt)
     return 0
 
 
+def _run_and_plugin(store, run_id: int):
+    from evoforage.problems import get_problem
+
+    run = store.run(run_id)
+    plugin = get_problem(run["problem"])
+    try:
+        exp = plugin.from_stored(run["config"])
+    except ValueError as err:
+        raise StoreError(f"run {run_id}: table runs: the stored configuration does not "
+                         f"validate ({str(err).splitlines()[0]})") from None
+    return run, plugin, exp
+
+
 def cmd_show(args) -> int:
     from evoforage.analysis.report import pretty_tree
+    from evoforage.progress import fmt, print_json
     from evoforage.store.db import RunStore
 
     with RunStore(args.db, read_only=True) as store:
-        run = store.run(args.run_id)
+        run, plugin, exp = _run_and_plugin(store, args.run_id)
         best = store.best_individual(args.run_id)
     if best is None:
-        print(f"run {args.run_id} has no evaluated individual", file=sys.stderr)
-        return 2
+        raise StoreError(f"run {args.run_id} has no evaluated individual")
+    trees = parse_stored_trees(plugin, exp, args.run_id, best)
     if args.json:
-        _print_json({"run_id": args.run_id, "generation": best["generation"], "index": best["idx"],
-                     "fitness": best["fitness"], "tree": best["tree"]})
+        print_json({"run_id": args.run_id, "problem": run["problem"], "labels": run["labels"],
+                    "generation": best["generation"], "index": best["idx"],
+                    "fitness": best["fitness"], "trees": [str(t) for t in trees]})
         return 0
-    print(f"run {args.run_id} ({run['problem']}, {run['morphology'] or ''} {run['task'] or ''}): "
+    print(f"run {args.run_id} ({run['problem']}, {' '.join(run['labels'].values())}): "
           f"best individual, generation {best['generation']} #{best['idx']}, "
-          f"fitness {_fmt(best['fitness'])}, {best['size']} nodes, height {best['height']}")
-    print(pretty_tree(best["tree"]))
+          f"fitness {fmt(best['fitness'])}, {best['size']} nodes, height {best['height']}")
+    for k, tree in enumerate(trees):
+        if len(trees) > 1:
+            print(f"tree {k}:")
+        print(pretty_tree(str(tree)))
+    return 0
+
+
+def parse_stored_trees(plugin, exp, run_id: int, row: dict) -> list:
+    """The stored trees of an individual, parsed against the run's primitive sets; a tree
+    that does not parse or breaks the run's depth limit is refused, naming the individual."""
+    import json
+
+    from evoforage.engine.trees import parse_tree
+
+    text = row["tree"]
+    where = f"run {run_id}: table individuals: generation {row['generation']} #{row['idx']}"
+    try:
+        texts = json.loads(text) if text.startswith("[") else [text]
+    except json.JSONDecodeError:
+        raise StoreError(f"{where}: the tree list is not valid JSON") from None
+    psets = plugin.make_problem(exp).psets
+    if len(texts) != len(psets):
+        raise StoreError(f"{where}: {len(texts)} trees for {len(psets)} primitive sets")
+    trees = []
+    for t, pset in zip(texts, psets):
+        try:
+            tree = parse_tree(t, pset)
+        except Exception as err:  # noqa: BLE001 - any parse failure is the stored data's fault
+            raise StoreError(f"{where}: the tree does not parse ({str(err)[:120]})") from None
+        if tree.height > exp.gp.max_depth:
+            raise StoreError(f"{where}: the tree is {tree.height} deep, beyond the run's "
+                             f"depth limit {exp.gp.max_depth}")
+        trees.append(tree)
+    return trees
+
+
+def cmd_replay(args) -> int:
+    from evoforage.progress import print_json
+    from evoforage.store.db import RunStore
+
+    with RunStore(args.db, read_only=True) as store:
+        _, plugin, exp = _run_and_plugin(store, args.run_id)
+        result = plugin.replay(store, args.run_id, exp)
+    if args.json:
+        print_json(result)
+    else:
+        print(f"run {args.run_id} ({plugin.name}): best recorded evaluation, seed "
+              f"{result['seed']}: recorded fitness {result['recorded_fitness']:.4f}, replayed "
+              f"{result['replayed_fitness']:.4f}")
     return 0
 
 
 def cmd_plot(args) -> int:
+    import matplotlib
+
+    matplotlib.use("Agg")  # a file is written: no display needed
     from evoforage.analysis import plots
     from evoforage.analysis.data import open_db
 
-    try:
-        conn = open_db(args.db)
-    except FileNotFoundError as err:
-        raise StoreError(str(err)) from None
+    conn = open_db(args.db)
     if args.kind == "tree":
         if not args.run or len(args.run) != 1:
             raise ConfigError("<command line>", None, "--run", "plot tree needs exactly one --run RUN_ID")
@@ -302,97 +304,107 @@ def cmd_plot(args) -> int:
 
 
 # ---------------------------------------------------------------------------- parser
-def build_parser() -> argparse.ArgumentParser:
-    parser = argparse.ArgumentParser(prog="evoforage", description=__doc__.splitlines()[0])
+def build_parser(evolve_problem: str = DEFAULT_PROBLEM) -> argparse.ArgumentParser:
+    """The whole parser; ``evolve`` carries ``evolve_problem``'s own flags."""
+    from evoforage.problems import available_problems, get_problem
+
+    plugins = available_problems()
+    parser = argparse.ArgumentParser(
+        prog="evoforage", description=__doc__.splitlines()[0],
+        epilog="problems: " + "; ".join(f"{n} ({p.summary})" for n, p in plugins.items()))
     sub = parser.add_subparsers(dest="command", required=True)
 
-    sim = sub.add_parser("simulate", help="run one episode with a fixed or replayed controller")
-    sim.add_argument("morphology", nargs="?", help="morphology YAML (or a shipped name, e.g. 3U)")
-    sim.add_argument("--task", help="small | medium | large | TASK.yaml (default small)")
-    sim.add_argument("--controller", default="heuristic", help="random | heuristic | run:RUN_ID")
-    sim.add_argument("--seed", type=int, default=1)
-    sim.add_argument("--steps", type=_positive)
-    sim.add_argument("--robots", type=_positive)
-    sim.add_argument("--json", action="store_true")
-    sim.add_argument("--render", metavar="OUT.png|OUT.gif")
-    sim.add_argument("--db", default=DEFAULT_DB, help="run database for run:RUN_ID")
-    sim.set_defaults(func=cmd_simulate)
-
-    evo = sub.add_parser("evolve", help="evolve foraging controllers into the run database")
-    evo.add_argument("morphology", nargs="?", help="morphology YAML (or a shipped name)")
-    evo.add_argument("--config", metavar="EXPERIMENT.yaml", help="experiment file; flags override it")
-    evo.add_argument("--task", help="small | medium | large | TASK.yaml")
-    evo.add_argument("--preset", choices=["smoke", "quick", "paper"])
-    evo.add_argument("--pop", type=_positive)
-    evo.add_argument("--gens", type=_positive)
-    evo.add_argument("--steps", type=_positive)
-    evo.add_argument("--robots", type=_positive)
-    evo.add_argument("--seed", type=int)
-    evo.add_argument("--teams", choices=["heterogeneous", "homogeneous"])
-    evo.add_argument("--selection", choices=["individual", "team"])
-    evo.add_argument("--workers", type=_positive)
-    evo.add_argument("--executor", choices=["serial", "process", "dask"])
-    evo.add_argument("--scheduler", metavar="tcp://HOST:PORT", help="dask scheduler address")
-    evo.add_argument("--db", default=DEFAULT_DB)
-    evo.add_argument("--resume", type=int, metavar="RUN_ID")
-    evo.add_argument("--json", action="store_true")
-    evo.add_argument("--quiet", action="store_true", help="no progress bar")
-    evo.set_defaults(func=cmd_evolve)
-
-    rep = sub.add_parser("report", help="one row per run, and means across runs")
-    rep.add_argument("--db", default=DEFAULT_DB)
-    rep.add_argument("--json", action="store_true")
-    rep.add_argument("--study", action="store_true",
-                     help="the document's Figure 11/12 as a table: morphology x task")
-    rep.set_defaults(func=cmd_report)
-
-    show = sub.add_parser("show", help="the best tree of a run")
-    show.add_argument("run_id", type=int)
-    show.add_argument("--db", default=DEFAULT_DB)
-    show.add_argument("--json", action="store_true")
-    show.set_defaults(func=cmd_show)
+    evo = sub.add_parser("evolve", help="evolve a problem's GP individuals into the run database",
+                         description=f"Evolve into the run database. These are the "
+                                     f"{evolve_problem} problem's flags; `evoforage evolve "
+                                     f"--problem NAME --help` shows another problem's.")
+    evo.add_argument("--problem", choices=list(plugins), default=None,
+                     help=f"the problem (default {DEFAULT_PROBLEM}; with --resume, the run's)")
+    add_evolve_arguments(evo, get_problem(evolve_problem))
 
     sweep = sub.add_parser("sweep", help="a study: a grid of runs into one database (resumable)")
-    sweep.add_argument("study", help="STUDY.yaml")
-    sweep.add_argument("--db", default=DEFAULT_DB)
-    sweep.add_argument("--workers", type=_positive)
-    sweep.add_argument("--json", action="store_true")
-    sweep.add_argument("--quiet", action="store_true")
+    sweep.add_argument("study", help="STUDY.yaml (its `problem:` says which; default foraging)")
+    sweep.add_argument("--db", default=DEFAULT_DB, help=f"run database (default {DEFAULT_DB})")
+    sweep.add_argument("--workers", type=positive_int, help="worker processes per run")
+    sweep.add_argument("--json", action="store_true", help="print the summary as JSON")
+    sweep.add_argument("--quiet", action="store_true", help="no progress bars")
     sweep.set_defaults(func=cmd_sweep)
+
+    rep = sub.add_parser("report", help="one row per run, and means across the seeds of a "
+                                        "configuration")
+    rep.add_argument("--db", default=DEFAULT_DB, help=f"run database (default {DEFAULT_DB})")
+    rep.add_argument("--json", action="store_true", help="print the rows as JSON")
+    rep.add_argument("--study", action="store_true",
+                     help="the foraging study's Figure 11/12 as a table: morphology x task")
+    rep.set_defaults(func=cmd_report)
+
+    show = sub.add_parser("show", help="the best individual's trees of a run")
+    show.add_argument("run_id", type=int)
+    show.add_argument("--db", default=DEFAULT_DB, help=f"run database (default {DEFAULT_DB})")
+    show.add_argument("--json", action="store_true", help="print as JSON")
+    show.set_defaults(func=cmd_show)
+
+    replay = sub.add_parser("replay", help="re-run a run's best recorded evaluation (same seed)")
+    replay.add_argument("run_id", type=int)
+    replay.add_argument("--db", default=DEFAULT_DB, help=f"run database (default {DEFAULT_DB})")
+    replay.add_argument("--json", action="store_true", help="print as JSON")
+    replay.set_defaults(func=cmd_replay)
 
     plot = sub.add_parser("plot", help="plots over a run database")
     plot.add_argument("kind", choices=["fitness", "cooperation", "study", "size", "tree"])
-    plot.add_argument("--db", default=DEFAULT_DB)
+    plot.add_argument("--db", default=DEFAULT_DB, help=f"run database (default {DEFAULT_DB})")
     plot.add_argument("--run", type=int, action="append", metavar="RUN_ID",
                       help="limit to these runs (repeatable); `tree` takes one")
     plot.add_argument("-o", "--output", required=True, metavar="OUT.png")
     plot.set_defaults(func=cmd_plot)
 
-    try:
-        from evoforage.problems.bounty.cli import register as register_bounty
-    except ImportError:  # pragma: no cover - the bounty problem is optional at import time
-        register_bounty = None
-    if register_bounty is not None:
-        register_bounty(sub)
     from evoforage.bench import register as register_bench
     register_bench(sub)
+
+    taken = set(sub.choices)
+    for name, plugin in plugins.items():
+        if name in taken:
+            continue
+        group = sub.add_parser(name, help=plugin.summary, description=plugin.summary)
+        group_sub = group.add_subparsers(dest=f"{name}_command", required=True)
+        evolve = group_sub.add_parser("evolve", help=f"evolve for {name} (= evoforage evolve "
+                                                     f"--problem {name})")
+        evolve.set_defaults(problem=name)
+        add_evolve_arguments(evolve, plugin)
+        plugin.register_commands(group_sub)
+        if name == DEFAULT_PROBLEM:  # its own commands keep their top-level names
+            plugin.register_commands(sub)
     return parser
 
 
-def _positive(text: str) -> int:
-    try:
-        value = int(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"expected a whole number, got {text!r}") from None
-    if value <= 0:
-        raise argparse.ArgumentTypeError(f"must be positive, got {value}")
-    return value
+def _evolve_problem(argv: list[str]) -> tuple[str, bool]:
+    """Which problem's flags ``evolve`` takes: ``--problem NAME``, or ``evoforage NAME
+    evolve``; and whether the problem was named."""
+    for i, arg in enumerate(argv):
+        if arg == "--problem" and i + 1 < len(argv):
+            return argv[i + 1].lower(), True
+        if arg.startswith("--problem="):
+            return arg.split("=", 1)[1].lower(), True
+    if len(argv) >= 2 and argv[1] == "evolve" and not argv[0].startswith("-") \
+            and argv[0] != "evolve":
+        return argv[0].lower(), True
+    return DEFAULT_PROBLEM, False
 
 
 def main(argv: list[str] | None = None) -> int:
-    parser = build_parser()
-    args = parser.parse_args(argv)
+    argv = list(sys.argv[1:] if argv is None else argv)
     try:
+        problem, named = _evolve_problem(argv)
+        from evoforage.problems import available_problems
+
+        if problem not in available_problems():
+            raise ConfigError("--problem", None, "", f"unknown problem {problem!r} (installed: "
+                              f"{', '.join(available_problems())})")
+        parser = build_parser(problem)
+        args = parser.parse_args(argv)
+        if args.command == "evolve" or getattr(args, "func", None) is cmd_evolve:
+            args.problem = getattr(args, "problem", None) or problem
+            args.problem_given = named
         return int(args.func(args) or 0)
     except ConfigError as err:
         print(f"error: {err}", file=sys.stderr)
@@ -400,6 +412,9 @@ def main(argv: list[str] | None = None) -> int:
     except StoreError as err:
         print(f"error: {err}", file=sys.stderr)
         return 2
+    except BrokenPipeError:  # `evoforage report --json | head`
+        sys.stderr.close()
+        return 0
     except KeyboardInterrupt:
         print("interrupted: resume with `evoforage evolve --resume RUN_ID`", file=sys.stderr)
         return 130

@@ -1,7 +1,8 @@
 """Running a problem's evolution into the run database, and resuming it.
 
 The driver is the only writer: workers return results, and each finished generation is written
-in one transaction together with its checkpoint. Generic over problems (foraging, bounty, ...).
+in one transaction together with its checkpoint. Generic over problems: a problem plugin (see :mod:`evoforage.problems`) resolves the
+experiment; the engine's problem evaluates it.
 """
 
 from __future__ import annotations
@@ -16,6 +17,7 @@ from typing import Callable
 from evoforage.engine.algorithm import (
     GPParams, GenerationRecord, initial_state, run_generations, state_from_checkpoint,
 )
+from evoforage.engine.records import GenerationStats
 from evoforage.store.db import RunStore, StoreError
 
 
@@ -49,27 +51,24 @@ def tree_text(ind) -> str:
     return strings[0] if len(strings) == 1 else json.dumps(strings)
 
 
-def _write(store: RunStore, run_id: int, record: GenerationRecord, wall: float) -> dict:
-    rec = record.problem_records
-    summary = {"best_individual_fitness": record.summary["best_fitness"],
-               "mean_individual_fitness": record.summary["mean_fitness"],
-               "median_individual_fitness": record.summary["median_fitness"],
-               "best_team_fitness": rec.get("best_team_fitness"),
-               "mean_team_fitness": rec.get("mean_team_fitness"),
-               "mean_size": record.summary["mean_size"], "max_size": record.summary["max_size"],
-               "mean_height": record.summary["mean_height"],
-               "evaluations": rec.get("evaluations_count", len(record.tasks)),
-               "failed_evaluations": rec.get("failed_evaluations", 0)}
+def _write(store: RunStore, run_id: int, record: GenerationRecord, wall: float) -> None:
     individuals = [(ind.index, tree_text(ind), ind.fitness, ind.size, ind.height, ind.origin,
                     list(ind.parents)) for ind in record.population]
-    store.write_generation(run_id, record.generation, summary, individuals,
-                           rec.get("evaluations", []), record.checkpoint, wall)
-    return summary
+    store.write_generation(run_id, record.generation, record.stats, individuals,
+                           record.records.evaluations, record.checkpoint, wall)
+
+
+def create_run(store: RunStore, plugin, experiment) -> int:
+    """A new run of ``experiment`` (resolved by ``plugin``), status ``running``."""
+    return store.create_run(problem=plugin.name, labels=plugin.labels(experiment),
+                            config=plugin.stored_config(experiment), seed=experiment.seed,
+                            generations=experiment.gp.generations, versions=package_versions(),
+                            preset=experiment.preset)
 
 
 def evolve_into_store(problem, params: GPParams, store: RunStore, run_id: int, executor, *,
                       seed: int, resume: bool = False,
-                      on_generation: Callable[[int, dict], None] | None = None,
+                      on_generation: Callable[[int, GenerationStats], None] | None = None,
                       on_evaluated: Callable[[int], None] | None = None) -> RunSummary:
     """Run (or continue) ``run_id`` to its last generation; returns the run's summary."""
     checkpoint = store.checkpoint(run_id) if resume else None
@@ -83,10 +82,10 @@ def evolve_into_store(problem, params: GPParams, store: RunStore, run_id: int, e
         for record in run_generations(problem, params, state, executor, resumed=resumed,
                                       on_evaluated=on_evaluated):
             wall = time.perf_counter() - started
-            summary = _write(store, run_id, record, wall)
+            _write(store, run_id, record, wall)
             started = time.perf_counter()
             if on_generation:
-                on_generation(record.generation, summary)
+                on_generation(record.generation, record.stats)
     except KeyboardInterrupt:
         store.set_status(run_id, "interrupted")
         raise
@@ -112,8 +111,28 @@ def summarise_run(store: RunStore, run_id: int) -> RunSummary:
                       str(store.path), run["wall_seconds"])
 
 
-def check_resumable(store: RunStore, run_id: int) -> dict:
+def check_resumable(store: RunStore, run_id: int, problem: str | None = None) -> dict:
+    """The run, if it can be resumed (by ``problem``'s command, when given)."""
     run = store.run(run_id)
+    if problem is not None and run["problem"] != problem:
+        raise StoreError(f"run {run_id} is a {run['problem']} run, not a {problem} run: resume "
+                         f"it with `evoforage evolve --resume {run_id}`")
     if run["status"] == "finished":
         raise StoreError(f"run {run_id} has already finished ({run['generations_done']} generations)")
     return run
+
+
+def sweep_plan(store: RunStore, plugin, experiments: list) -> list[tuple[object, dict | None]]:
+    """Each experiment of a study with the run that already holds it, if any: a finished one,
+    else the latest unfinished one. Runs match on the resolved configuration without the
+    executor settings."""
+    def key(config: dict) -> str:
+        return json.dumps({k: v for k, v in config.items() if k != "executor"}, sort_keys=True)
+
+    existing: dict[str, dict] = {}
+    for run in store.runs():
+        if run["problem"] == plugin.name:
+            k = key(run["config"])
+            if existing.get(k, {}).get("status") != "finished":
+                existing[k] = run
+    return [(exp, existing.get(key(plugin.stored_config(exp)))) for exp in experiments]

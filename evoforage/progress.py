@@ -22,10 +22,13 @@ def print_json(obj) -> None:
 
 
 def evolve_with_progress(problem, params, store, run_id: int, executor, *, seed: int,
-                         resume: bool, quiet: bool, study: tuple[int, int, str] | None = None):
+                         resume: bool, quiet: bool, study: tuple[int, int, str] | None = None,
+                         teams: bool = True):
     """Run a problem's evolution into the store behind a rich progress bar (on stderr).
 
-    ``study=(runs done, runs in all, label)`` adds a bar for a whole sweep above the run's.
+    ``executor`` is an :class:`~evoforage.engine.evaluators.ExecutorConfig`;
+    ``study=(runs done, runs in all, label)`` adds a bar for a whole sweep above the run's;
+    ``teams`` shows the best team fitness beside the best individual's.
     """
     from rich.console import Console
     from rich.progress import (BarColumn, MofNCompleteColumn, Progress, TextColumn,
@@ -40,7 +43,7 @@ def evolve_with_progress(problem, params, store, run_id: int, executor, *, seed:
     columns = [TextColumn("[bold]{task.description}"), BarColumn(), MofNCompleteColumn(),
                TimeElapsedColumn(), TextColumn("{task.fields[best]}")]
     done_before = store.run(run_id)["generations_done"]
-    with make_executor(*executor) as ex, \
+    with make_executor(executor) as ex, \
             Progress(*columns, console=Console(stderr=True), disable=quiet) as progress:
         if study is not None:
             progress.add_task("study runs", total=study[1], completed=study[0], best=study[2])
@@ -51,13 +54,14 @@ def evolve_with_progress(problem, params, store, run_id: int, executor, *, seed:
         def on_evaluated(n):
             progress.advance(eval_bar, n)
 
-        def on_generation(gen, summary):
-            for key, col in (("ind", "best_individual_fitness"), ("team", "best_team_fitness")):
-                v = summary.get(col)
+        def on_generation(gen, stats):
+            for key, v in (("ind", stats.best_individual_fitness),
+                           ("team", stats.best_team_fitness)):
                 if v is not None and not math.isnan(v) and (best[key] is None or better(v, best[key])):
                     best[key] = v
-            progress.update(gen_bar, completed=gen + 1,
-                            best=f"best team {fmt(best['team'])}  individual {fmt(best['ind'])}")
+            text = (f"best team {fmt(best['team'])}  individual {fmt(best['ind'])}" if teams
+                    else f"best {fmt(best['ind'])}")
+            progress.update(gen_bar, completed=gen + 1, best=text)
             progress.reset(eval_bar, total=per_gen)
 
         return evolve_into_store(problem, params, store, run_id, ex, seed=seed, resume=resume,
@@ -70,7 +74,8 @@ def print_run_summary(summary, title: str, generations: int, as_json: bool) -> N
         return
     print(f"run {summary.run_id}: {title}")
     print(f"  generations done      {summary.generations_done}/{generations} ({summary.status})")
-    print(f"  best team fitness     {fmt(summary.best_team_fitness)}")
+    if summary.best_team_fitness is not None:
+        print(f"  best team fitness     {fmt(summary.best_team_fitness)}")
     print(f"  best individual       {fmt(summary.best_individual_fitness)}")
     print(f"  wall time             {summary.wall_seconds:.1f} s")
     print(f"  data                  {summary.db_path}  (evoforage report --db {summary.db_path};"

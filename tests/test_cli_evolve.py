@@ -33,9 +33,9 @@ def test_smoke_evolution_per_team_mode(tmp_path, capsys, teams, selection, execu
     assert result["generations_done"] == 3
     assert {"run_id", "best_individual_fitness", "best_team_fitness"} <= set(result)
     conn = sqlite3.connect(tmp_path / "runs.db")
-    comp, sel, status, cfg, versions = conn.execute(
-        "SELECT team_composition, selection_level, status, config_json, versions_json FROM runs").fetchone()
-    assert (comp, sel, status) == (teams, selection, "finished")
+    labels, status, cfg, versions = conn.execute(
+        "SELECT labels_json, status, config_json, versions_json FROM runs").fetchone()
+    assert (json.loads(labels)["team_mode"], status) == (f"{teams}/{selection}", "finished")
     assert json.loads(cfg)["seed"] == 1 and "pymunk" in json.loads(versions)
     n_ind = conn.execute("SELECT COUNT(*) FROM individuals").fetchone()[0]
     assert n_ind == 3 * 20
@@ -70,8 +70,10 @@ def test_report_and_show(tmp_path, capsys):
     assert main(["report", "--db", db, "--json"]) == 0
     rows = json.loads(capsys.readouterr().out)
     assert rows[0]["run_id"] == run["run_id"]
-    assert {"run_id", "morphology", "task", "generations_done", "status", "best_team_fitness",
+    assert {"run_id", "labels", "generations_done", "status", "best_team_fitness",
             "best_individual_fitness"} <= set(rows[0])
+    assert rows[0]["labels"] == {"morphology": "3U", "task": "small",
+                                 "team_mode": "heterogeneous/individual"}
     assert main(["report", "--db", db]) == 0
     assert "3U" in capsys.readouterr().out
     assert main(["show", str(run["run_id"]), "--db", db]) == 0
@@ -81,6 +83,13 @@ def test_report_and_show(tmp_path, capsys):
                  "--steps", "50", "--json"]) == 0
     replay = json.loads(capsys.readouterr().out)
     assert replay["steps"] == 50 and len(replay["individual_fitness"]) == 10
+    # by default the replay is the recorded episode: its seed, its team, its fitness
+    assert main(["simulate", "--controller", f"run:{run['run_id']}", "--db", db, "--json"]) == 0
+    replay = json.loads(capsys.readouterr().out)
+    assert replay["team_fitness"] == replay["recorded_team_fitness"]
+    best = sqlite3.connect(db).execute("SELECT seed, team_fitness FROM evaluations ORDER BY "
+                                       "team_fitness DESC, generation DESC LIMIT 1").fetchone()
+    assert (replay["seed"], replay["team_fitness"]) == tuple(best)
 
 
 def test_bad_experiment_file_exits_2_and_writes_nothing(tmp_path, capsys):

@@ -62,9 +62,9 @@ def team_vs_individual(conn, run_ids=None):
     Selfish high scorers in poor teams sit bottom right; cooperative teams top right.
     """
     ev = data.evaluations(conn, run_ids)
-    ev = ev[ev.problem == "foraging"]
+    ev = ev[ev.team_fitness.notna()]
     if ev.empty:
-        return _empty("no foraging evaluations recorded")
+        return _empty("no team evaluations recorded")
     fig, ax = plt.subplots(figsize=(6.5, 5))
     sc = ax.scatter(ev.max_individual_fitness, ev.team_fitness, c=ev.generation, cmap="viridis",
                     s=10, alpha=0.6)

@@ -7,14 +7,22 @@ from collections import defaultdict
 
 import numpy as np
 
-from evoforage.store.db import RunStore
+from evoforage.errors import StoreError
+from evoforage.store.db import RunStore, config_fingerprint
 
 
-def report_rows(store: RunStore) -> list[dict]:
-    """One row per run: what it was, how far it got, best and final-generation fitness."""
-    rows = []
-    for run in store.runs():
-        gens = store.generations(run["run_id"])
+def report_rows(store: RunStore) -> tuple[list[dict], list[str]]:
+    """One row per run: what it was, how far it got, best and final-generation fitness; and
+    one line per run whose stored row could not be read (the rest are still reported)."""
+    rows, damaged = [], []
+    ids = [r[0] for r in store.conn.execute("SELECT run_id FROM runs ORDER BY run_id")]
+    for run_id in ids:
+        try:
+            run = store.run(run_id)
+        except StoreError as err:
+            damaged.append(str(err))
+            continue
+        gens = store.generations(run_id)
         minimise = run["config"].get("direction") == "min"
         pick = min if minimise else max
 
@@ -23,18 +31,19 @@ def report_rows(store: RunStore) -> list[dict]:
             return pick(vals) if vals else None
 
         final = gens[-1] if gens else {}
-        team_mode = "/".join(x for x in (run["team_composition"], run["selection_level"]) if x) or None
-        rows.append({"run_id": run["run_id"], "problem": run["problem"],
-                     "morphology": run["morphology"], "task": run["task"],
-                     "team_mode": team_mode, "preset": run["preset"], "seed": run["seed"],
+        rows.append({"run_id": run_id, "problem": run["problem"], "labels": run["labels"],
+                     "fingerprint": config_fingerprint(run["config"]),
+                     "preset": run["preset"], "seed": run["seed"],
                      "generations_done": run["generations_done"],
                      "generations_planned": run["generations_planned"], "status": run["status"],
                      "best_team_fitness": best("best_team_fitness"),
                      "final_team_fitness": final.get("best_team_fitness"),
                      "best_individual_fitness": best("best_individual_fitness"),
                      "final_individual_fitness": final.get("best_individual_fitness"),
+                     "retried_evaluations": sum(g["retried_evaluations"] or 0 for g in gens),
+                     "failed_evaluations": sum(g["failed_evaluations"] or 0 for g in gens),
                      "wall_seconds": run["wall_seconds"]})
-    return rows
+    return rows, damaged
 
 
 def _mean_std(values):
@@ -45,16 +54,19 @@ def _mean_std(values):
 
 
 def group_rows(rows: list[dict]) -> list[dict]:
-    """Mean and standard deviation of the best fitness across runs of one configuration."""
+    """Mean and standard deviation of the best fitness across the seeds of one configuration:
+    runs are pooled only when every setting but the seed and the executor is the same."""
     groups = defaultdict(list)
     for r in rows:
-        groups[(r["problem"], r["morphology"], r["task"], r["team_mode"])].append(r)
+        groups[(r["problem"], r["fingerprint"])].append(r)
     out = []
-    for (problem, morph, task, mode), members in sorted(groups.items(), key=lambda kv: str(kv[0])):
+    for (problem, fingerprint), members in sorted(
+            groups.items(), key=lambda kv: (kv[0][0], str(kv[1][0]["labels"]), kv[0][1])):
         tm, ts = _mean_std([m["best_team_fitness"] for m in members])
         im, is_ = _mean_std([m["best_individual_fitness"] for m in members])
-        out.append({"problem": problem, "morphology": morph, "task": task, "team_mode": mode,
-                    "runs": len(members), "team_mean": tm, "team_std": ts,
+        out.append({"problem": problem, "labels": members[0]["labels"],
+                    "fingerprint": fingerprint, "runs": len(members),
+                    "run_ids": [m["run_id"] for m in members], "team_mean": tm, "team_std": ts,
                     "individual_mean": im, "individual_std": is_})
     return out
 

@@ -6,7 +6,8 @@ A *problem* gives the engine four things and the engine asks for nothing else:
 * ``make_tasks(population, generation, rng)``: plain, picklable evaluation tasks;
 * ``evaluate``: a module-level function of one task, run by any executor;
 * ``assign(population, tasks, outcomes)``: sets each individual's fitness (``nan`` when all its
-  evaluations failed) and returns per-generation records for the store;
+  evaluations failed) and returns the generation's
+  :class:`~evoforage.engine.records.GenerationRecords` for the store;
 
 plus ``direction``, ``"max"`` or ``"min"``, and ``tasks_per_generation(population_size)`` for
 progress reporting.
@@ -15,7 +16,7 @@ Usage::
 
     state = initial_state(problem, params, seed=1)
     for record in run_generations(problem, params, state, executor):
-        store.write_generation(run_id, record)      # one transaction, with the checkpoint
+        ...   # the driver writes record.stats, record.records and record.checkpoint
 """
 
 from __future__ import annotations
@@ -28,6 +29,7 @@ import numpy as np
 from pydantic import BaseModel, ConfigDict, Field, model_validator
 
 from evoforage.engine.psets import TypedPrimitiveSet
+from evoforage.engine.records import GenerationRecords, GenerationStats
 from evoforage.engine.rng import generator_state, restore_generator, run_generator
 from evoforage.engine.trees import (
     Individual, parse_tree, ramped_half_and_half, subtree_crossover, subtree_mutation,
@@ -35,19 +37,21 @@ from evoforage.engine.trees import (
 
 
 class GPParams(BaseModel):
-    """GP settings; the defaults are the document's (the ``paper`` preset)."""
+    """GP settings. The defaults are the foraging study's ("Cooperation versus competition in
+    multi-agent evolutionary systems"): population 700, 70 generations, tournament 7, 25 %
+    elitism, crossover 0.9, mutation 0.1, depth 7, initial depth 2-5 ramped half-and-half."""
 
     model_config = ConfigDict(extra="forbid", frozen=True)
-    population: int = Field(700, ge=2)
-    generations: int = Field(70, ge=1)
-    tournament_size: int = Field(7, ge=1)
+    population: int = Field(700, ge=2, le=100_000)
+    generations: int = Field(70, ge=1, le=100_000)
+    tournament_size: int = Field(7, ge=1, le=1000)
     elitism: float = Field(0.25, ge=0, lt=1)
     crossover: float = Field(0.9, ge=0, le=1)
     mutation: float = Field(0.1, ge=0, le=1)
-    max_depth: int = Field(7, ge=1)
-    init_min_depth: int = Field(2, ge=0)
-    init_max_depth: int = Field(5, ge=0)
-    mutation_depth: int = Field(4, ge=0, description="height of a mutation's new subtree")
+    max_depth: int = Field(7, ge=1, le=17)
+    init_min_depth: int = Field(2, ge=0, le=17)
+    init_max_depth: int = Field(5, ge=0, le=17)
+    mutation_depth: int = Field(4, ge=0, le=17, description="height of a mutation's new subtree")
 
     @model_validator(mode="after")
     def _consistent(self):
@@ -66,7 +70,8 @@ class Problem(Protocol):
     def make_tasks(self, population: list[Individual], generation: int,
                    rng: np.random.Generator) -> list: ...
 
-    def assign(self, population: list[Individual], tasks: list, outcomes: list) -> dict: ...
+    def assign(self, population: list[Individual], tasks: list,
+               outcomes: list) -> GenerationRecords: ...
 
     def tasks_per_generation(self, population_size: int) -> int: ...
 
@@ -88,10 +93,8 @@ class RunState:
 class GenerationRecord:
     generation: int
     population: list[Individual]
-    tasks: list
-    outcomes: list
-    summary: dict
-    problem_records: dict
+    stats: GenerationStats
+    records: GenerationRecords
     checkpoint: dict
 
 
@@ -160,17 +163,21 @@ def breed(population: list[Individual], problem: Problem, params: GPParams,
     return children
 
 
-def summarise(population: list[Individual], direction: str) -> dict:
+def summarise(population: list[Individual], direction: str,
+              records: GenerationRecords) -> GenerationStats:
     fits = np.array([np.nan if i.fitness is None else i.fitness for i in population], dtype=float)
     valid = fits[~np.isnan(fits)]
     sizes = np.array([i.size for i in population])
     best = (valid.max() if direction == "max" else valid.min()) if valid.size else math.nan
-    return {"best_fitness": float(best),
-            "mean_fitness": float(valid.mean()) if valid.size else math.nan,
-            "median_fitness": float(np.median(valid)) if valid.size else math.nan,
-            "unevaluated": int(np.isnan(fits).sum()),
-            "mean_size": float(sizes.mean()), "max_size": int(sizes.max()),
-            "mean_height": float(np.mean([i.height for i in population]))}
+    return GenerationStats(
+        best_individual_fitness=float(best),
+        mean_individual_fitness=float(valid.mean()) if valid.size else math.nan,
+        median_individual_fitness=float(np.median(valid)) if valid.size else math.nan,
+        best_team_fitness=records.best_team_fitness, mean_team_fitness=records.mean_team_fitness,
+        mean_size=float(sizes.mean()), max_size=int(sizes.max()),
+        mean_height=float(np.mean([i.height for i in population])),
+        evaluations=len(records.evaluations), failed_evaluations=records.failed,
+        retried_evaluations=records.retried)
 
 
 def checkpoint_of(state: RunState) -> dict:
@@ -209,7 +216,7 @@ def run_generations(problem: Problem, params: GPParams, state: RunState, executo
         tasks = problem.make_tasks(state.population, state.generation, state.rng)
         outcomes = executor.map(problem.evaluate, tasks, on_evaluated)
         records = problem.assign(state.population, tasks, outcomes)
-        summary = summarise(state.population, problem.direction)
+        stats = summarise(state.population, problem.direction, records)
         key = sort_key(problem.direction)
         best = min(state.population, key=key)
         if best.fitness is not None and not math.isnan(best.fitness):
@@ -219,8 +226,8 @@ def run_generations(problem: Problem, params: GPParams, state: RunState, executo
             if better:
                 state.best_ever = {"fitness": best.fitness, "generation": state.generation,
                                    "index": best.index, "trees": best.to_strings()}
-        yield GenerationRecord(state.generation, state.population, tasks, outcomes, summary,
-                               records, checkpoint_of(state))
+        yield GenerationRecord(state.generation, state.population, stats, records,
+                               checkpoint_of(state))
         if state.generation + 1 >= params.generations:
             return
         state.population = breed(state.population, problem, params, state.rng)

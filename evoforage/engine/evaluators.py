@@ -19,7 +19,19 @@ import traceback
 from concurrent.futures import ProcessPoolExecutor, as_completed
 from concurrent.futures.process import BrokenProcessPool
 from dataclasses import dataclass
-from typing import Any, Callable
+from typing import Any, Callable, Literal
+
+from pydantic import BaseModel, ConfigDict, Field
+
+
+class ExecutorConfig(BaseModel):
+    """Where evaluations run: ``process`` (the default, a standard-library pool), ``serial``
+    or ``dask`` (a local cluster, or an existing scheduler's address)."""
+
+    model_config = ConfigDict(extra="forbid", frozen=True)
+    kind: Literal["serial", "process", "dask"] = "process"
+    workers: int | None = Field(None, ge=1, le=4096)
+    scheduler: str | None = None
 
 
 @dataclass
@@ -202,7 +214,10 @@ class DaskExecutor(SerialExecutor):
             self._cluster.close()
 
 
-def make_executor(kind: str, workers: int | None = None, scheduler: str | None = None):
+def make_executor(kind: str | ExecutorConfig, workers: int | None = None,
+                  scheduler: str | None = None):
+    if isinstance(kind, ExecutorConfig):
+        kind, workers, scheduler = kind.kind, kind.workers, kind.scheduler
     if kind == "serial":
         return SerialExecutor()
     if kind == "process":

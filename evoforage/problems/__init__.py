@@ -1,0 +1,240 @@
+"""Problems as plugins: what a problem gives evoforage, and the registry that finds them.
+
+A problem is a package (here under ``evoforage/problems/``, or any installed distribution)
+with one :class:`ProblemPlugin` subclass registered in the ``evoforage.problems`` entry-point
+group::
+
+    [project.entry-points."evoforage.problems"]
+    boolean = "boolean_problem:BooleanPlugin"
+
+From the plugin alone the generic commands work for it: ``evoforage evolve --problem NAME``
+(and ``evoforage NAME evolve``), ``--resume``, ``sweep``, ``report``, ``show``, ``replay`` and
+``plot``. The plugin supplies
+
+* ``experiment_model``: a pydantic model of a resolved experiment (a subclass of
+  :class:`ExperimentBase`: seed, preset, GP settings, executor); it is what a run stores;
+* ``presets``: named overrides, ``smoke`` (CI, seconds) to ``paper`` (the published scale);
+* ``label_names`` and :meth:`labels`: what runs are grouped by in ``report`` and ``sweep``;
+* :meth:`make_problem`: the engine's problem (see :mod:`evoforage.engine.algorithm`);
+* :meth:`replay`: re-run a run's best recorded evaluation;
+* optionally :meth:`add_arguments` (its own ``evolve`` flags), :meth:`load_study` (its study
+  files) and :meth:`register_commands` (its own subcommands, under ``evoforage NAME``).
+
+README, "Adding a problem", walks through a complete one.
+"""
+
+from __future__ import annotations
+
+import argparse
+from importlib.metadata import entry_points
+from typing import Any, ClassVar
+
+from pydantic import BaseModel, ConfigDict, Field
+
+from evoforage.config import ConfigError, LoadedYaml, load_yaml, validate
+from evoforage.engine.algorithm import GPParams
+from evoforage.engine.evaluators import ExecutorConfig
+
+ENTRY_POINT_GROUP = "evoforage.problems"
+MAX_SEED = 2**63 - 1
+
+__all__ = ["ENTRY_POINT_GROUP", "ExperimentBase", "ProblemPlugin", "available_problems",
+           "get_problem", "merge_settings"]
+
+
+class ExperimentBase(BaseModel):
+    """What every resolved experiment has; a problem's model adds its own fields."""
+
+    model_config = ConfigDict(extra="forbid", frozen=True)
+    seed: int = Field(1, ge=0, le=MAX_SEED)
+    preset: str | None = None
+    gp: GPParams = Field(default_factory=GPParams)
+    executor: ExecutorConfig = Field(default_factory=ExecutorConfig)
+
+
+def merge_settings(base: dict, over: dict) -> dict:
+    """``over`` on top of ``base``, recursively for nested mappings."""
+    out = dict(base)
+    for k, v in over.items():
+        out[k] = (merge_settings(out[k], v) if isinstance(v, dict) and isinstance(out.get(k), dict)
+                  else v)
+    return out
+
+
+class ProblemPlugin:
+    """Base class of a problem plugin; see the module docstring."""
+
+    name: ClassVar[str]
+    summary: ClassVar[str]
+    direction: ClassVar[str] = "max"
+    experiment_model: ClassVar[type[ExperimentBase]]
+    presets: ClassVar[dict[str, dict]]
+    default_preset: ClassVar[str] = "quick"
+    label_names: ClassVar[tuple[str, ...]] = ()
+    has_teams: ClassVar[bool] = False  # team and individual fitness both recorded
+
+    # ---------------------------------------------------------------- configuration
+    def add_arguments(self, parser: argparse.ArgumentParser) -> None:
+        """The problem's own ``evolve`` flags (the generic ones are added by the CLI)."""
+
+    def resolve(self, config_file: str | None, options: dict[str, Any]) -> ExperimentBase:
+        """Preset, then the experiment file, then the flags given (``options``: every ``evolve``
+        flag that was set, by its destination name). The default layers the problem's own
+        fields; ``pop`` / ``gens`` / ``executor`` / ``workers`` / ``scheduler`` go to the
+        ``gp`` and ``executor`` settings."""
+        loaded = load_experiment_file(config_file)
+        file_data = dict(loaded.data) if loaded else {}
+        preset = options.get("preset") or file_data.pop("preset", None) or self.default_preset
+        if preset not in self.presets:
+            raise ConfigError(loaded.source if loaded else "--preset", None, "preset",
+                              f"unknown preset {preset!r} (known: {', '.join(self.presets)})")
+        data = merge_settings(self.presets[preset], file_data)
+        data = merge_settings(data, generic_overrides(options))
+        own = set(self.experiment_model.model_fields) - set(ExperimentBase.model_fields)
+        data = merge_settings(data, {k: v for k, v in options.items() if k in own and v is not None})
+        data["preset"] = preset
+        return validate(self.experiment_model, data, loaded)
+
+    def stored_config(self, experiment: ExperimentBase) -> dict:
+        return {**experiment.model_dump(mode="json"), "direction": self.direction,
+                "problem": self.name}
+
+    def from_stored(self, config: dict) -> ExperimentBase:
+        return self.experiment_model.model_validate(
+            {k: v for k, v in config.items() if k not in ("direction", "problem")})
+
+    def labels(self, experiment: ExperimentBase) -> dict[str, str]:
+        raise NotImplementedError
+
+    def title(self, experiment: ExperimentBase) -> str:
+        labels = self.labels(experiment)
+        return f"{self.name} " + ", ".join(f"{k} {v}" for k, v in labels.items()) \
+            + f", seed {experiment.seed}"
+
+    # ---------------------------------------------------------------- running
+    def make_problem(self, experiment: ExperimentBase):
+        raise NotImplementedError
+
+    def replay(self, store, run_id: int, experiment: ExperimentBase) -> dict:
+        """Re-run the run's best recorded evaluation; returns what it measured, with the
+        recorded and replayed fitness. Problems without a replay say so."""
+        raise ConfigError("replay", None, "", f"the {self.name} problem has no replay")
+
+    # ---------------------------------------------------------------- studies, commands
+    def load_study(self, loaded: LoadedYaml) -> tuple[str, list[ExperimentBase]]:
+        """A study file: the default is a list of settings crossed with seeds::
+
+            problem: NAME
+            name: my-study
+            preset: quick
+            seeds: 3                 # 1..3, or a list
+            grid:                    # every combination of these values
+              some_field: [a, b]
+        """
+        return default_study(self, loaded)
+
+    def register_commands(self, subparsers) -> None:
+        """The problem's own subcommands, under ``evoforage NAME``."""
+
+
+def generic_overrides(options: dict) -> dict:
+    """The engine's flags as settings: population and generations, executor, seed."""
+    gp = {k: options[f] for k, f in (("population", "pop"), ("generations", "gens"))
+          if options.get(f) is not None}
+    executor = {k: options[k] for k in ("kind", "workers", "scheduler") if options.get(k)}
+    if options.get("executor"):
+        executor["kind"] = options["executor"]
+    out: dict = {}
+    if gp:
+        out["gp"] = gp
+    if executor:
+        out["executor"] = executor
+    if options.get("seed") is not None:
+        out["seed"] = options["seed"]
+    return out
+
+
+def load_experiment_file(path: str | None) -> LoadedYaml | None:
+    if not path:
+        return None
+    loaded = load_yaml(path)
+    if not isinstance(loaded.data, dict):
+        raise ConfigError(loaded.source, 1, "", "an experiment file must be a mapping of fields")
+    return loaded
+
+
+class _GridStudy(BaseModel):
+    model_config = ConfigDict(extra="forbid", frozen=True)
+    problem: str
+    name: str = "study"
+    preset: str | None = None
+    seeds: int | list[int] = Field(1)
+    grid: dict[str, list] = Field(default_factory=dict)
+    settings: dict = Field(default_factory=dict)
+
+
+def study_seeds(seeds: int | list[int], loaded: LoadedYaml) -> list[int]:
+    """``seeds: N`` (1..N, N at most 10 000) or a list of distinct seeds."""
+    line = loaded.line_of(("seeds",))
+    if isinstance(seeds, int):
+        if not 1 <= seeds <= 10_000:
+            raise ConfigError(loaded.source, line, "seeds",
+                              f"must be between 1 and 10000 (got {seeds})")
+        return list(range(1, seeds + 1))
+    if not seeds:
+        raise ConfigError(loaded.source, line, "seeds", "the list of seeds is empty")
+    if len(set(seeds)) != len(seeds):
+        raise ConfigError(loaded.source, line, "seeds", "the list of seeds has duplicates")
+    if any(not 0 <= s <= MAX_SEED for s in seeds):
+        raise ConfigError(loaded.source, line, "seeds", f"seeds must be in 0..{MAX_SEED}")
+    return list(seeds)
+
+
+def default_study(plugin: ProblemPlugin, loaded: LoadedYaml) -> tuple[str, list]:
+    import itertools
+
+    study = validate(_GridStudy, loaded.data, loaded)
+    names = list(study.grid)
+    experiments = []
+    for values in itertools.product(*(study.grid[n] for n in names)):
+        for seed in study_seeds(study.seeds, loaded):
+            options = {**dict(zip(names, values)), "seed": seed, "preset": study.preset}
+            base = plugin.resolve(None, {k: v for k, v in options.items() if v is not None})
+            data = merge_settings(base.model_dump(), study.settings)
+            experiments.append(validate(plugin.experiment_model, data, loaded, ("settings",)))
+    return study.name, experiments
+
+
+# -------------------------------------------------------------------- registry
+def available_problems() -> dict[str, ProblemPlugin]:
+    """Every installed problem plugin, by name (foraging first)."""
+    found: dict[str, ProblemPlugin] = {}
+    for ep in sorted(entry_points(group=ENTRY_POINT_GROUP), key=lambda e: e.name):
+        if ep.name in found:
+            continue
+        try:
+            plugin_cls = ep.load()
+        except Exception as err:  # noqa: BLE001 - a broken plugin must not break the others
+            import logging
+
+            logging.getLogger(__name__).warning("problem plugin %r failed to load: %s", ep.name, err)
+            continue
+        plugin = plugin_cls()
+        found[ep.name] = plugin
+    ordered = {k: found[k] for k in ("foraging",) if k in found}
+    ordered.update({k: v for k, v in found.items() if k not in ordered})
+    return ordered
+
+
+_CACHE: dict[str, ProblemPlugin] | None = None
+
+
+def get_problem(name: str) -> ProblemPlugin:
+    global _CACHE
+    if _CACHE is None:
+        _CACHE = available_problems()
+    plugin = _CACHE.get(name.lower())
+    if plugin is None:
+        raise ConfigError("--problem", None, "", f"unknown problem {name!r} (installed: "
+                          f"{', '.join(_CACHE) or 'none'})")
+    return plugin

@@ -1,0 +1,3 @@
+"""The run store (SQLite): :class:`evoforage.store.db.RunStore`."""
+
+DEFAULT_DB = "runs/evoforage.db"

@@ -8,20 +8,16 @@ import json
 import numpy as np
 import pytest
 
+from evoforage.cli import main
 from evoforage.problems.bounty import stats
-from evoforage.problems.bounty.cli import register
-
-
-def parser():
-    p = argparse.ArgumentParser(prog="evoforage")
-    sub = p.add_subparsers(dest="command")
-    register(sub)
-    return p
 
 
 def run_cli(argv):
-    args = parser().parse_args(argv)
-    return args.func(args)
+    """The exit code of ``evoforage ARGV`` (argparse's own refusals exit 2 too)."""
+    try:
+        return main(argv)
+    except SystemExit as exc:
+        return exc.code
 
 
 @pytest.mark.parametrize("argv", [
@@ -41,7 +37,7 @@ def run_cli(argv):
 def test_bad_input_returns_2(argv, capsys):
     assert run_cli(argv) == 2
     err = capsys.readouterr().err.strip().splitlines()
-    assert err and err[-1].startswith("evoforage bounty")
+    assert err and (err[-1].startswith("evoforage bounty") or "error:" in err[-1])
 
 
 def test_run_json(capsys):

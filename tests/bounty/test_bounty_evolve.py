@@ -17,13 +17,18 @@ def test_smoke_bounty_evolution_and_replay(tmp_path, capsys):
     out = json.loads(capsys.readouterr().out)
     assert out["generations_done"] == 2
     conn = sqlite3.connect(db)
-    problem, task, cfg = conn.execute("SELECT problem, task, config_json FROM runs").fetchone()
-    assert problem == "bounty" and task == "static,unreliable"
+    problem, labels, cfg = conn.execute("SELECT problem, labels_json, config_json FROM runs").fetchone()
+    assert problem == "bounty" and json.loads(labels)["experiments"] == "static,unreliable"
     assert json.loads(cfg)["direction"] == "min"
     gens = conn.execute("SELECT best_individual_fitness, mean_individual_fitness FROM generations").fetchall()
     assert all(best <= mean for best, mean in gens)  # minimisation: best is the lowest
-    indiv, team = conn.execute("SELECT individual_fitness, team_fitness FROM evaluations LIMIT 1").fetchone()
-    assert len(json.loads(indiv)) == 4 and team > 0  # each agent's collected bounty; total bounty
+    indiv, total, team = conn.execute(
+        "SELECT individual_fitness, fitness, team_fitness FROM evaluations LIMIT 1").fetchone()
+    # each agent's collected bounty; the total bounty; no team fitness
+    assert len(json.loads(indiv)) == 4 and total > 0 and team is None
+    assert main(["replay", str(out["run_id"]), "--db", str(db), "--json"]) == 0
+    again = json.loads(capsys.readouterr().out)
+    assert again["replayed_fitness"] == again["recorded_fitness"]
     assert main(["bounty", "run", "--method", f"run:{out['run_id']}", "--db", str(db),
                  "--steps", "2000", "--json"]) == 0
     replay = json.loads(capsys.readouterr().out)
@@ -63,7 +68,7 @@ def test_per_agent_policies_hold_one_tree_per_agent(tmp_path, capsys):
                  "--executor", "serial", "--db", str(db), "--json", "--quiet"]) == 0
     run_id = json.loads(capsys.readouterr().out)["run_id"]
     conn = sqlite3.connect(db)
-    assert conn.execute("SELECT team_composition FROM runs").fetchone()[0] == "per-agent"
+    assert json.loads(conn.execute("SELECT labels_json FROM runs").fetchone()[0])["policies"] == "per-agent"
     trees = json.loads(conn.execute("SELECT tree FROM individuals LIMIT 1").fetchone()[0])
     assert len(trees) == 4  # static: four agents, one tree each
     assert main(["bounty", "run", "--method", f"run:{run_id}", "--db", str(db),

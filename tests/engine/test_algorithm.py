@@ -84,11 +84,12 @@ def test_failed_evaluations_are_recorded_not_scored():
     problem = ToyProblem(fail_every=5)
     state = initial_state(problem, PARAMS, 1)
     record = next(run_generations(problem, PARAMS, state, SerialExecutor()))
-    failed = [o for o in record.outcomes if not o.ok]
+    failed = [e for e in record.records.evaluations if e.failed]
     assert len(failed) == PARAMS.population // 5
-    assert all("deliberate failure" in o.error and o.attempts == 2 for o in failed)
+    assert all("deliberate failure" in e.error and e.attempts == 2 for e in failed)
     assert all(math.isnan(record.population[i].fitness) for i in range(0, PARAMS.population, 5))
-    assert record.problem_records["failed_evaluations"] == len(failed)
+    assert record.stats.failed_evaluations == len(failed)
+    assert record.stats.retried_evaluations == len(failed)
 
 
 def test_multi_tree_individuals_breed_tree_by_tree():
@@ -132,6 +133,6 @@ def test_raising_evaluations_are_retried_once_in_the_process_pool():
     state = initial_state(problem, PARAMS, 1)
     with ProcessExecutor(2) as ex:
         record = next(run_generations(problem, PARAMS, state, ex))
-    failed = [o for o in record.outcomes if not o.ok]
+    failed = [e for e in record.records.evaluations if e.failed]
     assert len(failed) == PARAMS.population // 4
-    assert all(o.attempts == 2 and "deliberate failure" in o.error for o in failed)
+    assert all(e.attempts == 2 and "deliberate failure" in e.error for e in failed)

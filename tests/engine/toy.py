@@ -8,6 +8,7 @@ import operator
 import numpy as np
 
 from evoforage.engine.psets import TypedPrimitiveSet
+from evoforage.engine.records import EvaluationRecord, GenerationRecords
 from evoforage.engine.rng import evaluation_seed
 from evoforage.engine.trees import compile_tree, parse_tree
 
@@ -56,9 +57,13 @@ class ToyProblem:
                 for i, ind in enumerate(population)]
 
     def assign(self, population, tasks, outcomes):
-        for ind, out in zip(population, outcomes):
+        rows = []
+        for k, (ind, task, out) in enumerate(zip(population, tasks, outcomes)):
             ind.fitness = out.value["error"] if out.ok else math.nan
-        return {"evaluations": [], "failed_evaluations": sum(not o.ok for o in outcomes)}
+            rows.append(EvaluationRecord(k, task["seed"], (k,), fitness=ind.fitness,
+                                         attempts=out.attempts) if out.ok else
+                        EvaluationRecord.failure(k, task["seed"], (k,), out.error, out.attempts))
+        return GenerationRecords(rows)
 
 
 def crash_or_square(task):

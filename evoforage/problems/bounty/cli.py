@@ -1,10 +1,5 @@
-"""``evoforage bounty ...`` subcommands.
-
-Wire into the main parser with::
-
-    from evoforage.problems.bounty.cli import register
-    register(subparsers)          # adds "bounty" with "run" and "table"
-    args = parser.parse_args(); sys.exit(args.func(args))
+"""``evoforage bounty run`` and ``evoforage bounty table`` (``bounty evolve`` is the generic
+``evolve``, through the bounty plugin).
 
 Each handler is ``(args) -> int``; bad input prints one line on stderr and
 returns 2.  Heavy imports (numba, scipy, matplotlib) happen inside the
@@ -43,14 +38,8 @@ def _int_option(value: Any, flag: str) -> int:
         raise _BadInput(f"{flag} must be an integer (got {value!r})") from None
 
 
-def register(subparsers: Any) -> argparse.ArgumentParser:
-    """Add the ``bounty`` subcommand (with ``run`` and ``table``)."""
-    p = subparsers.add_parser(
-        "bounty", help="bounty-hunting task allocation (SPEC B)",
-        description="Bounty-hunting task-allocation simulator (SPEC section B).")
-    sub = p.add_subparsers(dest="bounty_command", metavar="{run,table,evolve}")
-    p.set_defaults(func=_no_subcommand)
-
+def register(sub: Any) -> None:
+    """Add ``run`` and ``table`` under ``evoforage bounty`` (``evolve`` is generic)."""
     r = sub.add_parser("run", help="run one method in one experiment over seeds")
     r.add_argument("--method", default=None,
                    help="random, simple, complex, simpler, complexr, simplep, complexp, exclusive, "
@@ -87,66 +76,6 @@ def register(subparsers: Any) -> argparse.ArgumentParser:
     t.add_argument("--db", default=None, help="run database for run:RUN_ID methods")
     t.set_defaults(func=cmd_table)
 
-    e = sub.add_parser("evolve", help="evolve an allocation policy with the typed GP engine")
-    e.add_argument("--experiments", default="static", help="comma-separated (default static)")
-    e.add_argument("--preset", choices=["smoke", "quick", "paper"], default=None)
-    e.add_argument("--steps", type=int, default=None, help="horizon of each evaluation")
-    e.add_argument("--seeds", type=int, default=None, help="worlds per experiment")
-    e.add_argument("--seed", type=int, default=None)
-    e.add_argument("--pop", type=int, default=None)
-    e.add_argument("--gens", type=int, default=None)
-    e.add_argument("--executor", choices=["serial", "process", "dask"], default=None)
-    e.add_argument("--workers", type=int, default=None)
-    e.add_argument("--policies", choices=["shared", "per-agent"], default=None,
-                   help="one policy for all agents (default) or one per agent")
-    e.add_argument("--db", default="runs/evoforage.db")
-    e.add_argument("--resume", type=int, default=None, metavar="RUN_ID")
-    e.add_argument("--json", action="store_true")
-    e.add_argument("--quiet", action="store_true")
-    e.set_defaults(func=cmd_evolve)
-    return p
-
-
-def cmd_evolve(args: argparse.Namespace) -> int:
-    """``evoforage bounty evolve``: GP-evolved allocation policies into the run store."""
-    from evoforage.config import ConfigError
-    from evoforage.driver import check_resumable, package_versions
-    from evoforage.progress import evolve_with_progress, print_run_summary
-    from evoforage.store.db import RunStore, StoreError
-
-    from .problem import BountyExperiment, BountyProblem, resolve_bounty_experiment
-
-    try:
-        if args.resume is not None:
-            store = RunStore(args.db)
-            exp = BountyExperiment.from_stored(check_resumable(store, args.resume)["config"])
-            run_id = args.resume
-        else:
-            exp = resolve_bounty_experiment(
-                preset=args.preset, experiments=[_experiment(x) for x in _split(args.experiments)],
-                seed=args.seed, steps=args.steps, seeds=args.seeds, population=args.pop,
-                generations=args.gens, executor=args.executor, workers=args.workers,
-                policies=args.policies)
-            store = RunStore(args.db)
-            run_id = store.create_run(problem="bounty", config=exp.stored_config(), seed=exp.seed,
-                                      generations=exp.gp.generations, versions=package_versions(),
-                                      task=",".join(exp.experiments), team_composition=exp.policies,
-                                      preset=exp.preset)
-    except (ConfigError, StoreError, _BadInput) as err:
-        return _fail(str(err))
-    summary = evolve_with_progress(BountyProblem(exp), exp.gp, store, run_id,
-                                   (exp.executor, exp.workers, None), seed=exp.seed,
-                                   resume=args.resume is not None, quiet=args.quiet)
-    store.close()
-    print_run_summary(summary, f"bounty policy for {', '.join(exp.experiments)} "
-                      f"(lower total bounty is better), seed {exp.seed}",
-                      exp.gp.generations, args.json)
-    return 0
-
-
-def _no_subcommand(args: argparse.Namespace) -> int:
-    print("evoforage bounty: error: choose a subcommand: run or table", file=sys.stderr)
-    return 2
 
 
 def _fail(msg: str) -> int:

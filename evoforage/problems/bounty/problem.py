@@ -3,8 +3,8 @@
 One tree scores every available task for the deciding agent (``primitives/bounty.py``); all
 agents share it and commit to the argmax, learning T, P and R as Simple / Complex do. Fitness
 is the mean total outstanding bounty over the horizon (lower is better), averaged over seeds
-and the chosen experiments. In the run store the team measure is that total bounty and the
-individual measure each agent's collected bounty.
+and the chosen experiments. In the run store an evaluation's fitness is that total bounty and
+its individual fitness each agent's collected bounty; bounty has no team fitness.
 """
 
 from __future__ import annotations
@@ -14,17 +14,13 @@ import math
 from typing import Literal
 
 import numpy as np
-from pydantic import BaseModel, ConfigDict, Field, field_validator
+from pydantic import Field, field_validator
 
-from evoforage.engine.algorithm import GPParams
+from evoforage.engine.records import EvaluationRecord, GenerationRecords
 from evoforage.engine.rng import evaluation_seed
 from evoforage.engine.trees import compile_tree, parse_tree
+from evoforage.problems import ExperimentBase
 from primitives.bounty import FEATURES, build_pset
-
-
-class Strict(BaseModel):
-    model_config = ConfigDict(extra="forbid", frozen=True)
-
 
 PRESETS = {
     "smoke": {"gp": {"population": 12, "generations": 2}, "steps": 2000, "seeds": 1},
@@ -33,58 +29,27 @@ PRESETS = {
 }
 
 
-class BountyExperiment(Strict):
+class BountyExperiment(ExperimentBase):
     """A resolved bounty evolution, as stored in the run database."""
 
     experiments: tuple[str, ...] = ("static",)
-    steps: int = Field(20_000, ge=10)
-    seeds: int = Field(2, ge=1)
-    seed: int = 1
-    preset: str | None = None
-    gp: GPParams = Field(default_factory=GPParams)
-    executor: Literal["serial", "process", "dask"] = "process"
-    workers: int | None = Field(None, ge=1)
+    steps: int = Field(20_000, ge=10, le=10_000_000)
+    seeds: int = Field(2, ge=1, le=10_000)
     policies: Literal["shared", "per-agent"] = "shared"
 
-    @field_validator("experiments")
+    @field_validator("experiments", mode="before")
     @classmethod
     def _known(cls, v):
         from evoforage.problems.bounty.experiments import EXPERIMENTS
 
+        if isinstance(v, str):
+            v = [x.strip().lower() for x in v.split(",") if x.strip()]
         unknown = [e for e in v if e not in EXPERIMENTS]
         if unknown:
             raise ValueError(f"unknown experiments {unknown} (known: {', '.join(EXPERIMENTS)})")
         if not v:
             raise ValueError("choose at least one experiment")
         return tuple(v)
-
-    def stored_config(self) -> dict:
-        return {**self.model_dump(mode="json"), "direction": "min", "problem": "bounty"}
-
-    @classmethod
-    def from_stored(cls, config: dict) -> "BountyExperiment":
-        return cls.model_validate({k: v for k, v in config.items()
-                                   if k not in ("direction", "problem")})
-
-
-def resolve_bounty_experiment(preset: str | None = None, experiments: list[str] | None = None,
-                              seed: int | None = None, steps: int | None = None,
-                              seeds: int | None = None, population: int | None = None,
-                              generations: int | None = None, executor: str | None = None,
-                              workers: int | None = None, policies: str | None = None
-                              ) -> BountyExperiment:
-    base = PRESETS[preset or "quick"]
-    gp = dict(base["gp"])
-    gp.update({k: v for k, v in (("population", population), ("generations", generations)) if v})
-    data = {"preset": preset or "quick", "gp": gp, "steps": steps or base["steps"],
-            "seeds": seeds or base["seeds"]}
-    for key, value in (("experiments", experiments), ("seed", seed), ("executor", executor),
-                       ("workers", workers), ("policies", policies)):
-        if value is not None:
-            data[key] = value
-    from evoforage.config import validate
-
-    return validate(BountyExperiment, data)
 
 
 class BountyProblem:
@@ -117,29 +82,27 @@ class BountyProblem:
                                   "max_depth": exp.gp.max_depth})
         return tasks
 
-    def assign(self, population, tasks, outcomes) -> dict:
+    def assign(self, population, tasks, outcomes) -> GenerationRecords:
+        """An individual's fitness is its mean total bounty over its evaluations; each
+        evaluation records each agent's collected bounty as its individual credit."""
         scores: list[list[float]] = [[] for _ in population]
-        rows, totals = [], []
+        rows = []
         for k, (task, out) in enumerate(zip(tasks, outcomes)):
             i = task["members"][0]
             if not out.ok:
-                rows.append((k, task["seed"], task["members"], None, None, None, None, None,
-                             True, out.error))
+                rows.append(EvaluationRecord.failure(k, task["seed"], task["members"], out.error,
+                                                     out.attempts))
                 continue
             res = out.value
             scores[i].append(res["mean_total_bounty"])
-            totals.append(res["mean_total_bounty"])
-            rows.append((k, task["seed"], task["members"], res["mean_total_bounty"],
-                         res["earned"], {"experiment": task["experiment"],
-                                         "completions": res["completions"]},
-                         None, task["steps"], False, None))
+            rows.append(EvaluationRecord(
+                k, task["seed"], tuple(task["members"]), fitness=res["mean_total_bounty"],
+                individual_fitness=tuple(res["earned"]),
+                metrics={"experiment": task["experiment"], "completions": res["completions"],
+                         "steps": task["steps"]}, attempts=out.attempts))
         for ind, values in zip(population, scores):
             ind.fitness = float(np.mean(values)) if values else math.nan
-        return {"evaluations": rows,
-                "best_team_fitness": min(totals) if totals else math.nan,
-                "mean_team_fitness": float(np.mean(totals)) if totals else math.nan,
-                "failed_evaluations": sum(1 for o in outcomes if not o.ok),
-                "evaluations_count": len(tasks)}
+        return GenerationRecords(rows)
 
 
 _PSETS: dict[int, object] = {}

@@ -1,6 +1,6 @@
 """Evolving foraging controllers: experiment configuration, teams, evaluation and credit.
 
-Teams (SPEC §A, Waibel et al. 2009): *heterogeneous* teams are drawn by shuffling the
+Teams (Waibel, Keller & Floreano 2009, as used by the foraging study): *heterogeneous* teams are drawn by shuffling the
 population into teams of ``robots`` members, ``shuffles`` times per generation, and each team
 runs ``episodes`` episodes, so an individual's fitness is the mean of shuffles x episodes
 values (3 x 3 = 9, as the original). *Homogeneous* teams clone one genotype into every robot
@@ -22,7 +22,10 @@ from pydantic import BaseModel, ConfigDict, Field
 
 from evoforage.config import ConfigError, LoadedYaml, load_yaml, validate
 from evoforage.engine.algorithm import GPParams
+from evoforage.engine.evaluators import ExecutorConfig
+from evoforage.engine.records import EvaluationRecord, GenerationRecords, team_statistics
 from evoforage.engine.rng import evaluation_seed
+from evoforage.problems import ExperimentBase, merge_settings
 from evoforage.problems.foraging.config import (
     TaskConfig, load_morphology, load_task, morphology_from_text, with_overrides,
 )
@@ -40,12 +43,6 @@ class TeamsConfig(Strict):
     episodes: int = Field(3, ge=1)
 
 
-class ExecutorConfig(Strict):
-    kind: Literal["serial", "process", "dask"] = "process"
-    workers: int | None = Field(None, ge=1)
-    scheduler: str | None = None
-
-
 class PrimitivesConfig(Strict):
     original_bearing_literals: bool = False
 
@@ -56,7 +53,7 @@ class ExperimentFile(Strict):
     morphology: str | None = None
     task: str | dict | None = None
     preset: Literal["smoke", "quick", "paper"] | None = None
-    seed: int | None = None
+    seed: int | None = Field(None, ge=0, le=2**63 - 1)
     steps: int | None = Field(None, ge=1)
     robots: int | None = Field(None, ge=1)
     gp: dict = Field(default_factory=dict)
@@ -77,36 +74,14 @@ PRESETS: dict[str, dict] = {
 }
 
 
-class ForagingExperiment(Strict):
+class ForagingExperiment(ExperimentBase):
     """A fully resolved foraging experiment: what a run is, as stored in the run database."""
 
     morphology_name: str
     morphology_yaml: str
     task: TaskConfig
-    preset: str | None = None
-    seed: int = 1
-    gp: GPParams = Field(default_factory=GPParams)
     teams: TeamsConfig = Field(default_factory=TeamsConfig)
-    executor: ExecutorConfig = Field(default_factory=ExecutorConfig)
     primitives: PrimitivesConfig = Field(default_factory=PrimitivesConfig)
-
-    def stored_config(self) -> dict:
-        data = self.model_dump(mode="json")
-        data["direction"] = "max"
-        data["problem"] = "foraging"
-        return data
-
-    @classmethod
-    def from_stored(cls, config: dict) -> "ForagingExperiment":
-        data = {k: v for k, v in config.items() if k not in ("direction", "problem")}
-        return cls.model_validate(data)
-
-
-def merge_settings(base: dict, over: dict) -> dict:
-    out = dict(base)
-    for k, v in over.items():
-        out[k] = merge_settings(out[k], v) if isinstance(v, dict) and isinstance(out.get(k), dict) else v
-    return out
 
 
 def resolve_experiment(experiment_file: str | None = None, *, morphology: str | None = None,
@@ -210,7 +185,7 @@ class ForagingProblem:
                           "seed": evaluation_seed(self.experiment.seed, generation, k)})
         return tasks
 
-    def assign(self, population, tasks, outcomes) -> dict:
+    def assign(self, population, tasks, outcomes) -> GenerationRecords:
         teams = self.experiment.teams
         scores: list[list[float]] = [[] for _ in population]
         rows = []
@@ -218,7 +193,8 @@ class ForagingProblem:
         for k, (task, out) in enumerate(zip(tasks, outcomes)):
             members = task["members"]
             if not out.ok:
-                rows.append((k, task["seed"], members, None, None, None, None, None, True, out.error))
+                rows.append(EvaluationRecord.failure(k, task["seed"], members, out.error,
+                                                     out.attempts))
                 continue
             res = out.value
             team_values.append(res["team_fitness"])
@@ -231,15 +207,15 @@ class ForagingProblem:
                 for robot, member in enumerate(members):
                     scores[member].append(res["team_fitness"] if teams.selection == "team"
                                           else indiv[robot])
-            rows.append((k, task["seed"], members, res["team_fitness"], indiv, res["collected"],
-                         res["knocked_out"], res["steps"], False, None))
+            rows.append(EvaluationRecord(
+                k, task["seed"], tuple(members), fitness=res["team_fitness"],
+                team_fitness=res["team_fitness"], individual_fitness=tuple(indiv),
+                metrics={"collected": res["collected"], "knocked_out": res["knocked_out"],
+                         "steps": res["steps"]}, attempts=out.attempts))
         for ind, values in zip(population, scores):
             ind.fitness = float(np.mean(values)) if values else math.nan
-        failed = sum(1 for o in outcomes if not o.ok)
-        return {"evaluations": rows,
-                "best_team_fitness": max(team_values) if team_values else math.nan,
-                "mean_team_fitness": float(np.mean(team_values)) if team_values else math.nan,
-                "failed_evaluations": failed, "evaluations_count": len(tasks)}
+        best, mean = team_statistics(team_values, "max")
+        return GenerationRecords(rows, best_team_fitness=best, mean_team_fitness=mean)
 
 
 # ------------------------------------------------------------------ worker side

@@ -14,33 +14,38 @@ A study file::
     robots: null
     executor: {kind: process}
 
-Sweeping is resumable: a run of the grid that finished is skipped, an unfinished one resumed.
-Runs are matched on their resolved configuration (executor settings aside).
+Sweeping (:func:`evoforage.driver.sweep`) is resumable: a run of the grid that finished is
+skipped, an unfinished one resumed. Runs are matched on their resolved configuration
+(executor settings aside).
 """
 
 from __future__ import annotations
 
 import itertools
-import json
 from pathlib import Path
+
+from typing import Literal
 
 from pydantic import BaseModel, ConfigDict, Field, field_validator
 
-from evoforage.config import ConfigError, load_yaml, validate
+from evoforage.config import ConfigError, LoadedYaml, validate
 from evoforage.engine.algorithm import GPParams
+from evoforage.engine.evaluators import ExecutorConfig
+from evoforage.problems import merge_settings, study_seeds
 from evoforage.problems.foraging.problem import (
-    ExecutorConfig, ForagingExperiment, TeamsConfig, merge_settings, resolve_experiment,
+    ForagingExperiment, TeamsConfig, resolve_experiment,
 )
 
 
 class StudyFile(BaseModel):
     model_config = ConfigDict(extra="forbid", frozen=True)
+    problem: Literal["foraging"] = "foraging"
     name: str = "study"
     morphologies: list[str] = Field(min_length=1)
     tasks: list[str] = Field(min_length=1)
     team_modes: list[str] = Field(default_factory=lambda: ["heterogeneous/individual"])
     seeds: int | list[int] = 1
-    preset: str = "paper"
+    preset: Literal["smoke", "quick", "paper"] = "paper"
     gp: dict = Field(default_factory=dict)
     teams: dict = Field(default_factory=dict)
     steps: int | None = Field(None, ge=1)
@@ -58,26 +63,16 @@ class StudyFile(BaseModel):
                                  "heterogeneous/individual")
         return v
 
-    @property
-    def seed_list(self) -> list[int]:
-        return list(range(1, self.seeds + 1)) if isinstance(self.seeds, int) else list(self.seeds)
 
-
-def run_key(config: dict) -> str:
-    """What identifies a run of a study: its resolved configuration without the executor."""
-    return json.dumps({k: v for k, v in config.items() if k != "executor"}, sort_keys=True)
-
-
-def load_study(path: str | Path) -> tuple[StudyFile, list[ForagingExperiment]]:
-    """The study and its grid of resolved experiments, all validated before anything runs."""
-    loaded = load_yaml(path)
-    if not isinstance(loaded.data, dict):
-        raise ConfigError(str(path), 1, "", "a study file must be a mapping")
+def load_study(loaded: LoadedYaml) -> tuple[str, list[ForagingExperiment]]:
+    """The study's name and its grid of resolved experiments, all validated before anything
+    runs."""
     study = validate(StudyFile, loaded.data, loaded)
-    base = Path(path).parent
+    base = Path(loaded.source).parent
     experiments = []
     for morph, task, mode, seed in itertools.product(study.morphologies, study.tasks,
-                                                     study.team_modes, study.seed_list):
+                                                     study.team_modes,
+                                                     study_seeds(study.seeds, loaded)):
         composition, selection = mode.split("/")
         morph_spec = str(base / morph) if (base / morph).exists() else morph
         task_spec = str(base / task) if (base / task).exists() else task
@@ -86,11 +81,11 @@ def load_study(path: str | Path) -> tuple[StudyFile, list[ForagingExperiment]]:
                                      seed=seed, steps=study.steps, robots=study.robots,
                                      composition=composition, selection=selection)
         except ConfigError as err:
-            raise ConfigError(str(path), loaded.line_of(("morphologies",)), err.field or "morphologies",
+            raise ConfigError(loaded.source, loaded.line_of(("morphologies",)), err.field or "morphologies",
                               err.message) from None
         updates = {"gp": validate(GPParams, merge_settings(exp.gp.model_dump(), study.gp), loaded, ("gp",)),
                    "teams": validate(TeamsConfig, merge_settings(exp.teams.model_dump(), study.teams),
                                      loaded, ("teams",)),
                    "executor": validate(ExecutorConfig, study.executor, loaded, ("executor",))}
         experiments.append(exp.model_copy(update=updates))
-    return study, experiments
+    return study.name, experiments

@@ -1,0 +1,66 @@
+"""Bounty hunting as a plugin: agents choose among tasks whose bounty grows while they wait;
+typed GP evolves the scoring rule they choose by (lower total bounty is better)."""
+
+from __future__ import annotations
+
+from evoforage.argtypes import positive_int
+from evoforage.problems import ProblemPlugin
+from evoforage.problems.bounty.problem import PRESETS, BountyExperiment, BountyProblem
+
+
+class BountyPlugin(ProblemPlugin):
+    name = "bounty"
+    summary = "bounty-hunting task allocation (grid world, evolved choice rules)"
+    direction = "min"
+    experiment_model = BountyExperiment
+    presets = PRESETS
+    default_preset = "quick"
+    label_names = ("experiments", "policies")
+
+    def add_arguments(self, parser) -> None:
+        parser.add_argument("--experiments", help="comma-separated: static, dynamic-agents, "
+                                                  "dynamic-tasks, unreliable, traps "
+                                                  "(default static)")
+        parser.add_argument("--steps", type=positive_int,
+                            help="horizon of each evaluation (default: the preset's)")
+        parser.add_argument("--seeds", type=positive_int,
+                            help="worlds per experiment (default: the preset's)")
+        parser.add_argument("--policies", choices=["shared", "per-agent"],
+                            help="one policy for all agents (default) or one per agent")
+
+    def labels(self, exp: BountyExperiment) -> dict[str, str]:
+        return {"experiments": ",".join(exp.experiments), "policies": exp.policies}
+
+    def title(self, exp: BountyExperiment) -> str:
+        return (f"bounty policy for {', '.join(exp.experiments)} (lower total bounty is "
+                f"better), {exp.policies} policies, seed {exp.seed}")
+
+    def make_problem(self, exp: BountyExperiment) -> BountyProblem:
+        return BountyProblem(exp)
+
+    def replay(self, store, run_id: int, exp: BountyExperiment) -> dict:
+        import json
+
+        from evoforage.errors import StoreError
+        from evoforage.problems.bounty.problem import evaluate_policy
+
+        best = store.best_evaluation(run_id)
+        if best is None:
+            raise StoreError(f"run {run_id} has no successful evaluation to replay")
+        tree = store.individuals(run_id, best["generation"]).get(best["members"][0])
+        if tree is None:
+            raise StoreError(f"run {run_id}: table evaluations: member {best['members'][0]} is "
+                             f"not an individual of generation {best['generation']}")
+        trees = json.loads(tree) if tree.startswith("[") else tree
+        result = evaluate_policy({"trees": trees, "experiment": best["metrics"]["experiment"],
+                                  "steps": best["metrics"]["steps"], "seed": best["seed"],
+                                  "max_depth": exp.gp.max_depth})
+        return {"run_id": run_id, "seed": best["seed"], "experiment":
+                best["metrics"]["experiment"], "recorded_fitness": best["fitness"],
+                "replayed_fitness": result["mean_total_bounty"], "earned": result["earned"],
+                "completions": result["completions"]}
+
+    def register_commands(self, subparsers) -> None:
+        from evoforage.problems.bounty.cli import register
+
+        register(subparsers)
