@@ -1,0 +1,116 @@
+"""The dependency rules of the layout, read from the source (every import, also those inside
+functions): the engine imports no problem and nothing above it; a problem imports no other
+problem; ``primitives/`` imports no problem; and nothing inside ``evoforage/`` imports in a
+cycle."""
+
+import ast
+from pathlib import Path
+
+REPO = Path(__file__).resolve().parent.parent
+PACKAGES = ("evoforage", "primitives")
+
+
+def module_name(path: Path) -> str:
+    parts = list(path.relative_to(REPO).with_suffix("").parts)
+    if parts[-1] == "__init__":
+        parts = parts[:-1]
+    return ".".join(parts)
+
+
+def modules() -> dict[str, Path]:
+    return {module_name(p): p for pkg in PACKAGES for p in (REPO / pkg).rglob("*.py")}
+
+
+def imports(name: str, path: Path, known: set[str]) -> set[str]:
+    """The project modules ``name`` imports."""
+    is_package = path.name == "__init__.py"
+    out = set()
+    for node in ast.walk(ast.parse(path.read_text(), str(path))):
+        if isinstance(node, ast.Import):
+            targets = [a.name for a in node.names]
+        elif isinstance(node, ast.ImportFrom):
+            base = node.module or ""
+            if node.level:
+                anchor = name.split(".") if is_package else name.split(".")[:-1]
+                anchor = anchor[:len(anchor) - (node.level - 1)]
+                base = ".".join(anchor + ([base] if base else []))
+            targets = [f"{base}.{a.name}" if f"{base}.{a.name}" in known else base
+                       for a in node.names]
+        else:
+            continue
+        for t in targets:
+            while t and t not in known:
+                t = t.rpartition(".")[0]
+            if t and t != name:
+                out.add(t)
+    return out
+
+
+def graph() -> dict[str, set[str]]:
+    mods = modules()
+    known = set(mods)
+    return {name: imports(name, path, known) for name, path in mods.items()}
+
+
+def problem_of(module: str) -> str | None:
+    parts = module.split(".")
+    return parts[2] if len(parts) > 2 and parts[:2] == ["evoforage", "problems"] else None
+
+
+def test_the_graph_is_read():
+    g = graph()
+    assert "evoforage.engine.algorithm" in g["evoforage.driver"]
+    assert "evoforage.problems" in g["evoforage.problems.foraging.problem"]
+
+
+def test_engine_imports_no_problem_and_nothing_above_it():
+    allowed = ("evoforage.engine", "evoforage.errors")
+    bad = {(m, t) for m, ts in graph().items() if m.startswith("evoforage.engine")
+           for t in ts if not t.startswith(allowed)}
+    assert not bad
+
+
+def test_no_problem_imports_another():
+    bad = {(m, t) for m, ts in graph().items() if problem_of(m)
+           for t in ts if problem_of(t) and problem_of(t) != problem_of(m)}
+    assert not bad
+
+
+def test_primitives_import_no_problem():
+    bad = {(m, t) for m, ts in graph().items() if m.startswith("primitives")
+           for t in ts if t.startswith("evoforage.problems")}
+    assert not bad
+
+
+def test_no_import_cycles():
+    g = {m: {t for t in ts if t.startswith("evoforage")} for m, ts in graph().items()
+         if m.startswith("evoforage")}
+    index, low, on_stack, stack, cycles = {}, {}, set(), [], []
+    counter = [0]
+
+    def strongconnect(v):  # Tarjan's strongly connected components
+        index[v] = low[v] = counter[0]
+        counter[0] += 1
+        stack.append(v)
+        on_stack.add(v)
+        for w in g.get(v, ()):
+            if w not in index:
+                strongconnect(w)
+                low[v] = min(low[v], low[w])
+            elif w in on_stack:
+                low[v] = min(low[v], index[w])
+        if low[v] == index[v]:
+            component = []
+            while True:
+                w = stack.pop()
+                on_stack.discard(w)
+                component.append(w)
+                if w == v:
+                    break
+            if len(component) > 1:
+                cycles.append(sorted(component))
+
+    for v in list(g):
+        if v not in index:
+            strongconnect(v)
+    assert not cycles
