@@ -120,14 +120,23 @@ def cmd_sweep(args) -> int:
         summaries.append(summary.to_dict())
     store.close()
     ids = [s["run_id"] for s in summaries]
-    table = study_table(open_db(args.db), ids) if plugin.name == "foraging" else None
+    if plugin.name == "foraging":
+        table = study_table(open_db(args.db), ids).to_dict(orient="records")
+    else:  # every other problem: the mean and std of each configuration over its seeds
+        from evoforage.analysis.report import group_rows, report_rows
+
+        with RunStore(args.db, read_only=True) as reader:
+            rows, _ = report_rows(reader)
+        table = [{**g["labels"], "runs": g["runs"], "mean": g["individual_mean"],
+                  "std": g["individual_std"]}
+                 for g in group_rows([r for r in rows if r["run_id"] in ids])]
     if args.json:
-        print_json({"study": name, "runs": summaries,
-                    "table": [] if table is None else table.to_dict(orient="records")})
+        print_json({"study": name, "runs": summaries, "table": table})
     else:
+        import pandas as pd
+
         print(f"study {name}: {len(summaries)} runs in {args.db}")
-        if table is not None:
-            print(table.to_string(index=False, float_format=lambda x: f"{x:.2f}"))
+        print(pd.DataFrame(table).to_string(index=False, float_format=lambda x: f"{x:.2f}"))
     return 0
 
 

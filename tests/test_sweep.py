@@ -36,3 +36,33 @@ def test_bad_study_file_exits_2(tmp_path, capsys):
     assert main(["sweep", str(path), "--db", str(tmp_path / "s.db")]) == 2
     assert "bad.yaml:3: team_modes" in capsys.readouterr().err
     assert not (tmp_path / "s.db").exists()
+
+
+def test_a_bounty_study_sweeps_its_labels(tmp_path, capsys):
+    path = tmp_path / "b.yaml"
+    path.write_text("problem: bounty\nname: b\npreset: smoke\nseeds: 2\n"
+                    "grid:\n  experiments: [static, 'static,unreliable']\n"
+                    "settings:\n  executor: {kind: serial}\n  gp: {generations: 1}\n")
+    db = tmp_path / "b.db"
+    assert main(["sweep", str(path), "--db", str(db), "--quiet", "--json"]) == 0
+    out = json.loads(capsys.readouterr().out)
+    assert [(r["experiments"], r["runs"]) for r in out["table"]] == [("static", 2),
+                                                                     ("static,unreliable", 2)]
+    assert all(r["mean"] > 0 for r in out["table"])
+    labels = [json.loads(r[0]) for r in sqlite3.connect(db).execute(
+        "SELECT labels_json FROM runs ORDER BY run_id")]
+    assert [lab["experiments"] for lab in labels] == ["static"] * 2 + ["static,unreliable"] * 2
+
+
+def test_study_seeds_and_presets_are_checked(tmp_path, capsys):
+    for text, fragment in (("seeds: 0\n", "seeds: must be between 1 and 10000"),
+                           ("seeds: []\n", "seeds: the list of seeds is empty"),
+                           ("seeds: [1, 1]\n", "seeds: the list of seeds has duplicates"),
+                           ("seeds: 1000000\n", "seeds: must be between 1 and 10000"),
+                           ("preset: turbo\n", "preset")):
+        path = tmp_path / "s.yaml"
+        path.write_text("morphologies: [1U]\ntasks: [small]\n" + text)
+        assert main(["sweep", str(path), "--db", str(tmp_path / "s.db")]) == 2
+        err = capsys.readouterr().err
+        assert fragment in err and "Traceback" not in err, err
+    assert not (tmp_path / "s.db").exists()
