@@ -36,3 +36,10 @@ def test_notebook_executes(path, smoke_db, monkeypatch):
                             resources={"metadata": {"path": str(path.parent)}}).execute()
     errors = [o for c in book.cells for o in c.get("outputs", []) if o.output_type == "error"]
     assert not errors
+    # every cell that draws shows its figure (a backend chosen at import once hid them all)
+    drawing = [c for c in book.cells if c.cell_type == "code" and "plots." in c.source
+               and "data." not in c.source]
+    assert drawing
+    for cell in drawing:
+        images = [o for o in cell.outputs if "image/png" in o.get("data", {})]
+        assert len(images) == 1, cell.source

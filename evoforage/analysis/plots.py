@@ -9,13 +9,12 @@ returns a matplotlib Figure::
 
 from __future__ import annotations
 
-import matplotlib
+# no backend is chosen here: in Jupyter the inline backend shows each figure; the CLI picks
+# Agg where it writes a file
+import matplotlib.pyplot as plt
+import numpy as np
 
-matplotlib.use("Agg")
-import matplotlib.pyplot as plt  # noqa: E402
-import numpy as np  # noqa: E402
-
-from evoforage.analysis import data  # noqa: E402
+from evoforage.analysis import data
 
 
 def _empty(message: str):
