@@ -12,6 +12,7 @@ file, line and field), 130 interrupted.
 from __future__ import annotations
 
 import argparse
+import sqlite3
 import sys
 from pathlib import Path
 
@@ -31,10 +32,9 @@ def cmd_evolve(args) -> int:
 
     plugin = get_problem(args.problem) if args.problem else None
     if args.resume is not None:
-        store = RunStore(args.db)
-        run = check_resumable(store, args.resume, plugin.name if args.problem_given else None)
-        plugin = get_problem(run["problem"])
-        exp = plugin.from_stored(run["config"])
+        store = RunStore(args.db, must_exist=True)
+        check_resumable(store, args.resume, plugin.name if args.problem_given else None)
+        _, plugin, exp = _run_and_plugin(store, args.resume)
         run_id = args.resume
         overrides = {k: v for k, v in (("kind", args.executor), ("workers", args.workers),
                                        ("scheduler", args.scheduler)) if v}
@@ -231,7 +231,8 @@ def cmd_show(args) -> int:
         best = store.best_individual(args.run_id)
     if best is None:
         raise StoreError(f"run {args.run_id} has no evaluated individual")
-    trees = parse_stored_trees(plugin, exp, args.run_id, best)
+    trees = plugin.stored_trees(exp, best["tree"], f"run {args.run_id}: table individuals: "
+                                f"generation {best['generation']} #{best['idx']}")
     if args.json:
         print_json({"run_id": args.run_id, "problem": run["problem"], "labels": run["labels"],
                     "generation": best["generation"], "index": best["idx"],
@@ -245,35 +246,6 @@ def cmd_show(args) -> int:
             print(f"tree {k}:")
         print(pretty_tree(str(tree)))
     return 0
-
-
-def parse_stored_trees(plugin, exp, run_id: int, row: dict) -> list:
-    """The stored trees of an individual, parsed against the run's primitive sets; a tree
-    that does not parse or breaks the run's depth limit is refused, naming the individual."""
-    import json
-
-    from evoforage.engine.trees import parse_tree
-
-    text = row["tree"]
-    where = f"run {run_id}: table individuals: generation {row['generation']} #{row['idx']}"
-    try:
-        texts = json.loads(text) if text.startswith("[") else [text]
-    except json.JSONDecodeError:
-        raise StoreError(f"{where}: the tree list is not valid JSON") from None
-    psets = plugin.make_problem(exp).psets
-    if len(texts) != len(psets):
-        raise StoreError(f"{where}: {len(texts)} trees for {len(psets)} primitive sets")
-    trees = []
-    for t, pset in zip(texts, psets):
-        try:
-            tree = parse_tree(t, pset)
-        except Exception as err:  # noqa: BLE001 - any parse failure is the stored data's fault
-            raise StoreError(f"{where}: the tree does not parse ({str(err)[:120]})") from None
-        if tree.height > exp.gp.max_depth:
-            raise StoreError(f"{where}: the tree is {tree.height} deep, beyond the run's "
-                             f"depth limit {exp.gp.max_depth}")
-        trees.append(tree)
-    return trees
 
 
 def cmd_replay(args) -> int:
@@ -299,10 +271,23 @@ def cmd_plot(args) -> int:
     from evoforage.analysis import plots
     from evoforage.analysis.data import open_db
 
+    from evoforage.store.db import RunStore
+
+    with RunStore(args.db, read_only=True) as store:
+        for run_id in args.run or []:
+            store.run(run_id)  # an unknown run is an error, not an empty picture
+        if args.kind == "tree":
+            if not args.run or len(args.run) != 1:
+                raise ConfigError("<command line>", None, "--run",
+                                  "plot tree needs exactly one --run RUN_ID")
+            _, plugin, exp = _run_and_plugin(store, args.run[0])
+            best = store.best_individual(args.run[0])
+            if best is None:
+                raise StoreError(f"run {args.run[0]} has no evaluated individual")
+            plugin.stored_trees(exp, best["tree"], f"run {args.run[0]}: table individuals: "
+                                f"generation {best['generation']} #{best['idx']}")
     conn = open_db(args.db)
     if args.kind == "tree":
-        if not args.run or len(args.run) != 1:
-            raise ConfigError("<command line>", None, "--run", "plot tree needs exactly one --run RUN_ID")
         fig = plots.best_tree(conn, args.run[0])
     else:
         fig = plots.KINDS[args.kind](conn, args.run)
@@ -386,6 +371,15 @@ def build_parser(evolve_problem: str = DEFAULT_PROBLEM) -> argparse.ArgumentPars
     return parser
 
 
+def _db_of(argv: list[str]) -> str:
+    for i, arg in enumerate(argv):
+        if arg == "--db" and i + 1 < len(argv):
+            return argv[i + 1]
+        if arg.startswith("--db="):
+            return arg.split("=", 1)[1]
+    return DEFAULT_DB
+
+
 def _evolve_problem(argv: list[str]) -> tuple[str, bool]:
     """Which problem's flags ``evolve`` takes: ``--problem NAME``, or ``evoforage NAME
     evolve``; and whether the problem was named."""
@@ -420,6 +414,9 @@ def main(argv: list[str] | None = None) -> int:
         return 2
     except StoreError as err:
         print(f"error: {err}", file=sys.stderr)
+        return 2
+    except sqlite3.DatabaseError as err:  # damaged below what the store checks on opening
+        print(f"error: {_db_of(argv)}: the run database is corrupt ({err})", file=sys.stderr)
         return 2
     except BrokenPipeError:  # `evoforage report --json | head`
         sys.stderr.close()

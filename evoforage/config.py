@@ -58,17 +58,54 @@ def _collect_lines(node: yaml.Node, path: tuple, lines: dict[tuple, int]) -> Non
             _collect_lines(item, path + (i,), lines)
 
 
+MAX_BYTES = 1 << 20  # 1 MiB: the largest configuration file accepted
+MAX_NODES = 100_000  # nodes of the document with every alias expanded (a YAML bomb is far more)
+MAX_DEPTH = 64  # nesting of mappings and sequences
+
+
+def _check_size(node: yaml.Node, source: str) -> None:
+    """Refuse a document that is too deep or, with its aliases expanded, too large — before
+    anything is built from it (nine levels of nine aliases make billions of nodes)."""
+    count = 0
+    stack = [(node, 1)]
+    while stack:
+        current, depth = stack.pop()
+        count += 1
+        if count > MAX_NODES:
+            raise ConfigError(source, current.start_mark.line + 1, "",
+                              f"the document is too large once its aliases are expanded "
+                              f"(more than {MAX_NODES} nodes)")
+        if depth > MAX_DEPTH:
+            raise ConfigError(source, current.start_mark.line + 1, "",
+                              f"the document nests deeper than {MAX_DEPTH} levels")
+        if isinstance(current, yaml.MappingNode):
+            stack.extend((n, depth + 1) for pair in current.value for n in pair)
+        elif isinstance(current, yaml.SequenceNode):
+            stack.extend((n, depth + 1) for n in current.value)
+
+
 def load_yaml_text(text: str, source: str = "<string>") -> LoadedYaml:
-    """Parse YAML text safely; a syntax error becomes a :class:`ConfigError` with its line."""
+    """Parse YAML text safely; a syntax error becomes a :class:`ConfigError` with its line.
+
+    The document is composed once, bounded in size and depth, then built by PyYAML's
+    ``SafeLoader`` (which never constructs Python objects)."""
+    loader = yaml.SafeLoader(text)
     try:
-        data = yaml.safe_load(text)
-        node = yaml.compose(text, Loader=yaml.SafeLoader)
+        node = loader.get_single_node()
+        if node is not None:
+            _check_size(node, source)
+        data = loader.construct_document(node) if node is not None else None
     except yaml.MarkedYAMLError as err:
         mark = err.problem_mark or err.context_mark
         line = mark.line + 1 if mark is not None else None
         raise ConfigError(source, line, "", f"malformed YAML: {err.problem or err}") from None
     except yaml.YAMLError as err:
         raise ConfigError(source, None, "", f"malformed YAML: {err}") from None
+    except RecursionError:
+        raise ConfigError(source, None, "", f"the document nests deeper than {MAX_DEPTH} "
+                          "levels") from None
+    finally:
+        loader.dispose()
     lines: dict[tuple, int] = {}
     if node is not None:
         _collect_lines(node, (), lines)
@@ -76,12 +113,25 @@ def load_yaml_text(text: str, source: str = "<string>") -> LoadedYaml:
 
 
 def load_yaml(path: str | Path) -> LoadedYaml:
-    """Read and parse a YAML file (see :func:`load_yaml_text`)."""
+    """Read and parse a YAML file of at most 1 MiB of UTF-8 text (see :func:`load_yaml_text`)."""
     path = Path(path)
     try:
-        text = path.read_text(encoding="utf-8")
+        if path.is_dir():
+            raise ConfigError(str(path), None, "", "is a directory, not a YAML file")
+        with path.open("rb") as fh:
+            raw = fh.read(MAX_BYTES + 1)
     except OSError as err:
         raise ConfigError(str(path), None, "", f"cannot read file: {err.strerror}") from None
+    if len(raw) > MAX_BYTES:
+        raise ConfigError(str(path), None, "", f"larger than the {MAX_BYTES // 1024} KiB a "
+                          "configuration file may be")
+    if b"\0" in raw:
+        raise ConfigError(str(path), None, "", "not a text file (it holds NUL bytes)")
+    try:
+        text = raw.decode("utf-8")
+    except UnicodeDecodeError as err:
+        line = raw[:err.start].count(b"\n") + 1
+        raise ConfigError(str(path), line, "", "not UTF-8 text") from None
     return load_yaml_text(text, str(path))
 
 

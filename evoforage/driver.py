@@ -75,7 +75,21 @@ def evolve_into_store(problem, params: GPParams, store: RunStore, run_id: int, e
     if checkpoint is None:  # a new run, or one killed before its first generation finished
         state, resumed = initial_state(problem, params, seed), False
     else:
-        state, resumed = state_from_checkpoint(checkpoint, problem), True
+        try:
+            state, resumed = state_from_checkpoint(checkpoint, problem), True
+        except (KeyError, TypeError, ValueError, IndexError) as err:
+            raise StoreError(f"run {run_id}: table checkpoints: the checkpoint cannot be "
+                             f"restored ({type(err).__name__}: {str(err)[:160]})") from None
+        if state.generation + 1 != store.run(run_id)["generations_done"] or \
+                len(state.population) != params.population:
+            raise StoreError(f"run {run_id}: table checkpoints: the checkpoint (generation "
+                             f"{state.generation}, {len(state.population)} individuals) does "
+                             f"not match the run")
+        too_deep = [ind.index for ind in state.population
+                    if any(t.height > params.max_depth for t in ind.trees)]
+        if too_deep:
+            raise StoreError(f"run {run_id}: table checkpoints: individual {too_deep[0]} is "
+                             f"deeper than the run's depth limit {params.max_depth}")
     store.set_status(run_id, "running")
     try:
         started = time.perf_counter()

@@ -192,9 +192,13 @@ def state_from_checkpoint(checkpoint: dict, problem: Problem) -> RunState:
     """The state *after* the checkpointed generation: the next one is bred from it."""
     population = []
     for i, row in enumerate(checkpoint["population"]):
+        if len(row["trees"]) != len(problem.psets):
+            raise ValueError(f"individual {i} has {len(row['trees'])} trees for "
+                             f"{len(problem.psets)} primitive sets")
         trees = [parse_tree(text, ps) for text, ps in zip(row["trees"], problem.psets)]
-        population.append(Individual(trees=trees, fitness=row["fitness"], origin=row["origin"],
-                                     parents=tuple(row["parents"]), index=i))
+        fitness = None if row["fitness"] is None else float(row["fitness"])
+        population.append(Individual(trees=trees, fitness=fitness, origin=str(row["origin"]),
+                                     parents=tuple(int(p) for p in row["parents"]), index=i))
     return RunState(checkpoint["generation"], population, restore_generator(checkpoint["rng"]),
                     dict(checkpoint.get("best_ever", {})))
 

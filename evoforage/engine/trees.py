@@ -145,13 +145,28 @@ def subtree_mutation(tree: gp.PrimitiveTree, pset: TypedPrimitiveSet, rng: np.ra
 
 
 # ----------------------------------------------------------------------------- text
-_TOKEN = re.compile(r"\s*([^\s(),]+|[(),])")
+_TOKEN = re.compile(r"[^\s(),]+|[(),]")  # linear: no leading \s* to retry at every blank
+MAX_TREE_CHARS = 1_000_000  # a depth-17 tree of two-argument nodes fits; a stored tree may not exceed it
+MAX_TREE_NESTING = 200  # well past any depth limit the GP settings allow (17)
 
 
 def parse_tree(text: str, pset: TypedPrimitiveSet) -> gp.PrimitiveTree:
     """Parse ``str(tree)`` back against ``pset``: only its names are accepted, nothing is
     evaluated, and every argument's type is checked."""
-    tokens = [t for t in _TOKEN.findall(text) if t]
+    if len(text) > MAX_TREE_CHARS:
+        raise TreeParseError(f"tree of {len(text)} characters: longer than the "
+                             f"{MAX_TREE_CHARS} a tree may be")
+    tokens = _TOKEN.findall(text)
+    depth = deepest = 0
+    for tok in tokens:
+        if tok == "(":
+            depth += 1
+            deepest = max(deepest, depth)
+        elif tok == ")":
+            depth -= 1
+    if deepest > MAX_TREE_NESTING:
+        raise TreeParseError(f"tree nests {deepest} deep, beyond the {MAX_TREE_NESTING} a tree "
+                             "may be")
     pos = 0
     nodes: list = []
 

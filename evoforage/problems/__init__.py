@@ -120,6 +120,35 @@ class ProblemPlugin:
         recorded and replayed fitness. Problems without a replay say so."""
         raise ConfigError("replay", None, "", f"the {self.name} problem has no replay")
 
+    def stored_trees(self, experiment: ExperimentBase, text: str, where: str) -> list:
+        """An individual's stored trees (one string, or a JSON list of strings), parsed
+        against the run's primitive sets. A tree that does not parse, or breaks the run's
+        depth limit, is refused with :class:`StoreError` naming ``where`` it was read from."""
+        import json
+
+        from evoforage.engine.trees import parse_tree
+        from evoforage.errors import StoreError
+
+        try:
+            texts = json.loads(text) if text.startswith("[") else [text]
+        except json.JSONDecodeError:
+            raise StoreError(f"{where}: the tree list is not valid JSON") from None
+        psets = self.make_problem(experiment).psets
+        if not isinstance(texts, list) or len(texts) != len(psets) \
+                or not all(isinstance(t, str) for t in texts):
+            raise StoreError(f"{where}: expected {len(psets)} tree strings")
+        trees = []
+        for t, pset in zip(texts, psets):
+            try:
+                tree = parse_tree(t, pset)
+            except ValueError as err:
+                raise StoreError(f"{where}: the tree does not parse ({str(err)[:160]})") from None
+            if tree.height > experiment.gp.max_depth:
+                raise StoreError(f"{where}: the tree is {tree.height} deep, beyond the run's "
+                                 f"depth limit {experiment.gp.max_depth}")
+            trees.append(tree)
+        return trees
+
     # ---------------------------------------------------------------- studies, commands
     def load_study(self, loaded: LoadedYaml) -> tuple[str, list[ExperimentBase]]:
         """A study file: the default is a list of settings crossed with seeds::

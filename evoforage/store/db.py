@@ -50,13 +50,20 @@ def _json(x):
     return None if x is None else json.dumps(x, sort_keys=True)
 
 
+def _damage(err: sqlite3.DatabaseError) -> str:
+    """SQLite's complaint as one of two plain answers."""
+    if "malformed" in str(err) or "corrupt" in str(err):
+        return f"the run database is corrupt ({err})"
+    return f"not an evoforage run database ({err})"
+
+
 def schema_version(conn: sqlite3.Connection, path) -> int | None:
     """The schema version of an open database; ``None`` for an empty one. Raises
     :class:`StoreError` for a file that is not an evoforage run database or is corrupt."""
     try:
         tables = {r[0] for r in conn.execute("SELECT name FROM sqlite_master WHERE type='table'")}
     except sqlite3.DatabaseError as err:
-        raise StoreError(f"{path}: not an evoforage run database ({err})") from None
+        raise StoreError(f"{path}: {_damage(err)}") from None
     if not tables:
         return None
     if "meta" not in tables or not {"runs", "generations"} <= tables:
@@ -64,9 +71,16 @@ def schema_version(conn: sqlite3.Connection, path) -> int | None:
                          f"{', '.join(sorted(tables)) or 'none'})")
     try:
         row = conn.execute("SELECT value FROM meta WHERE key = 'schema_version'").fetchone()
-        return int(row[0])
-    except (sqlite3.DatabaseError, TypeError, ValueError):
+        version = int(row[0])
+    except sqlite3.DatabaseError as err:
+        raise StoreError(f"{path}: {_damage(err)}") from None
+    except (TypeError, ValueError):
         raise StoreError(f"{path}: not an evoforage run database (no schema version)") from None
+    missing = TABLES - tables
+    if missing and version >= 2:
+        raise StoreError(f"{path}: the run database is damaged: table "
+                         f"{', '.join(sorted(missing))} is missing")
+    return version
 
 
 def config_fingerprint(config: dict) -> str:
@@ -79,9 +93,13 @@ def config_fingerprint(config: dict) -> str:
 class RunStore:
     """The single writer of a run database (or a reader, with ``read_only``)."""
 
-    def __init__(self, path: str | Path, read_only: bool = False):
+    def __init__(self, path: str | Path, read_only: bool = False, must_exist: bool = False):
+        """``must_exist``: refuse to create a database (``--resume`` needs one with runs)."""
         self.path = Path(path)
         self.read_only = read_only
+        if must_exist and (not self.path.is_file() or self.path.stat().st_size == 0):
+            raise StoreError(f"no run database at {self.path}"
+                             + (" (the file is empty)" if self.path.is_file() else ""))
         if read_only:
             self.conn = self._open_read_only()
         else:
@@ -92,8 +110,10 @@ class RunStore:
     def _open_read_only(self) -> sqlite3.Connection:
         if not self.path.is_file():
             raise StoreError(f"no run database at {self.path}")
-        # a database on a read-only share cannot hold WAL's shared-memory file: open immutable
-        writable_dir = os.access(self.path.parent, os.W_OK)
+        # a database on a read-only share cannot hold WAL's shared-memory file: open it
+        # immutable (mode bits too, since root may write where the share's owner said no)
+        writable_dir = (os.access(self.path.parent, os.W_OK)
+                        and os.stat(self.path.parent).st_mode & 0o222 != 0)
         uri = f"file:{self.path}?{'mode=ro' if writable_dir else 'immutable=1'}"
         conn = sqlite3.connect(uri, uri=True)
         version = self._check_version(conn)
