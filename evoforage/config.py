@@ -141,7 +141,8 @@ def _format_pydantic_error(err: dict) -> str:
         return "unknown field"
     if kind == "missing":
         return "required field is missing"
-    return err.get("msg", "invalid value")
+    msg = err.get("msg", "invalid value")
+    return msg.removeprefix("Value error, ")
 
 
 def field_path(loc: tuple) -> str:
@@ -154,7 +155,7 @@ def validate(model: type[ModelT], data: Any, loaded: LoadedYaml | None = None,
 
     ``prefix`` is the path of ``data`` inside the file, used to find lines of nested parts.
     """
-    source = loaded.source if loaded is not None else "<config>"
+    source = loaded.source if loaded is not None else "<command line>"
     try:
         return model.model_validate(data if data is not None else {})
     except ValidationError as exc:

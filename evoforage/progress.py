@@ -35,7 +35,8 @@ def evolve_with_progress(problem, params, store, run_id: int, executor, *, seed:
                                TimeElapsedColumn)
 
     from evoforage.driver import evolve_into_store
-    from evoforage.engine.evaluators import make_executor
+    from evoforage.engine.evaluators import ExecutorUnavailable, make_executor
+    from evoforage.errors import ConfigError
 
     better = (lambda a, b: a < b) if problem.direction == "min" else (lambda a, b: a > b)
     per_gen = problem.tasks_per_generation(params.population)
@@ -43,7 +44,13 @@ def evolve_with_progress(problem, params, store, run_id: int, executor, *, seed:
     columns = [TextColumn("[bold]{task.description}"), BarColumn(), MofNCompleteColumn(),
                TimeElapsedColumn(), TextColumn("{task.fields[best]}")]
     done_before = store.run(run_id)["generations_done"]
-    with make_executor(executor) as ex, \
+    try:
+        pool = make_executor(executor)
+    except ExecutorUnavailable as err:
+        store.set_status(run_id, "failed", error=str(err))
+        raise ConfigError("--scheduler", None, "", f"{err}; run {run_id} is marked failed "
+                          f"(resume it with --resume {run_id} once the scheduler is up)") from None
+    with pool as ex, \
             Progress(*columns, console=Console(stderr=True), disable=quiet) as progress:
         if study is not None:
             progress.add_task("study runs", total=study[1], completed=study[0], best=study[2])

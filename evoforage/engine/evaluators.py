@@ -21,7 +21,7 @@ from concurrent.futures.process import BrokenProcessPool
 from dataclasses import dataclass
 from typing import Any, Callable, Literal
 
-from pydantic import BaseModel, ConfigDict, Field
+from pydantic import BaseModel, ConfigDict, Field, model_validator
 
 
 class ExecutorConfig(BaseModel):
@@ -32,14 +32,44 @@ class ExecutorConfig(BaseModel):
     kind: Literal["serial", "process", "dask"] = "process"
     workers: int | None = Field(None, ge=1, le=4096)
     scheduler: str | None = None
+    connect_timeout: float = Field(10.0, gt=0, le=600,
+                                   description="seconds to reach a dask scheduler")
+
+    @model_validator(mode="after")
+    def _scheduler_needs_dask(self):
+        if self.scheduler and self.kind != "dask":
+            raise ValueError(f"a scheduler address needs the dask executor, not {self.kind!r}")
+        return self
 
 
 @dataclass
 class Outcome:
+    """One task's result. ``error`` is the last failure's text: of the failed attempt, or of
+    the first attempt of a task that succeeded when retried (so a retry leaves a trace)."""
+
     ok: bool
     value: Any = None
     error: str | None = None
     attempts: int = 1
+
+
+def _watch_parent(parent: int, interval: float = 1.0) -> None:
+    """Worker initialiser: a daemon thread that ends the worker once the process that made
+    the pool is gone (a kill -9 of the run must not leave workers computing)."""
+    import threading
+    import time
+
+    def watch():
+        while True:
+            time.sleep(interval)
+            try:
+                os.kill(parent, 0)
+            except ProcessLookupError:
+                os._exit(0)
+            except PermissionError:  # the pid now belongs to another user's process
+                os._exit(0)
+
+    threading.Thread(target=watch, daemon=True, name="evoforage-parent-watch").start()
 
 
 def call_safely(fn: Callable, task) -> tuple[bool, Any]:
@@ -58,11 +88,11 @@ class SerialExecutor:
         outcomes = []
         for task in tasks:
             ok, value = call_safely(fn, task)
-            attempts = 1
+            first_error, attempts = (None, 1) if ok else (value, 2)
             if not ok:
                 ok, value = call_safely(fn, task)
-                attempts = 2
-            outcomes.append(Outcome(ok, value if ok else None, None if ok else value, attempts))
+            outcomes.append(Outcome(ok, value if ok else None, first_error if ok else value,
+                                    attempts))
             if on_done:
                 on_done(1)
         return outcomes
@@ -90,7 +120,9 @@ class ProcessExecutor(SerialExecutor):
 
     def _ensure_pool(self) -> ProcessPoolExecutor:
         if self._pool is None:
-            self._pool = ProcessPoolExecutor(self.workers, mp_context=self._context)
+            self._pool = ProcessPoolExecutor(self.workers, mp_context=self._context,
+                                             initializer=_watch_parent,
+                                             initargs=(os.getpid(),))
         return self._pool
 
     def map(self, fn, tasks, on_done=None) -> list[Outcome]:
@@ -99,15 +131,21 @@ class ProcessExecutor(SerialExecutor):
         worker twice is recorded as failed and its innocent neighbours are not."""
         outcomes: list[Outcome | None] = [None] * len(tasks)
         attempts = [0] * len(tasks)
+        errors: list[str | None] = [None] * len(tasks)  # each task's latest failure
 
         def finish(i, ok, value):
-            outcomes[i] = Outcome(ok, value if ok else None, None if ok else value, attempts[i])
+            outcomes[i] = Outcome(ok, value if ok else None, errors[i] if ok else value,
+                                  attempts[i])
             if on_done:
                 on_done(1)
 
-        raised, victims = self._parallel(fn, tasks, range(len(tasks)), attempts, finish)
-        _, more_victims = self._parallel(fn, tasks, raised, attempts, finish, final=True)
+        def failed(i, error):
+            errors[i] = error
+
+        raised, victims = self._parallel(fn, tasks, range(len(tasks)), attempts, finish, failed)
+        _, more_victims = self._parallel(fn, tasks, raised, attempts, finish, failed, final=True)
         for i in sorted(victims + more_victims):
+            errors[i] = errors[i] or "worker process died while other tasks ran beside it"
             while outcomes[i] is None:
                 attempts[i] += 1
                 try:
@@ -117,9 +155,11 @@ class ProcessExecutor(SerialExecutor):
                     ok, value = False, f"worker process died: {err}"
                 if ok or attempts[i] >= 2:
                     finish(i, ok, value)
+                else:
+                    failed(i, value)
         return outcomes  # type: ignore[return-value]
 
-    def _parallel(self, fn, tasks, indices, attempts, finish, final=False):
+    def _parallel(self, fn, tasks, indices, attempts, finish, failed, final=False):
         """One parallel round. Returns (raised, caught in a broken pool) still to retry."""
         raised, victims = [], []
         futures = {}
@@ -142,6 +182,7 @@ class ProcessExecutor(SerialExecutor):
             if ok or final:
                 finish(i, ok, value)
             else:
+                failed(i, value)
                 raised.append(i)
         if getattr(pool, "_broken", False):
             self._discard_pool()
@@ -163,7 +204,8 @@ class DaskExecutor(SerialExecutor):
 
     name = "dask"
 
-    def __init__(self, workers: int | None = None, scheduler: str | None = None):
+    def __init__(self, workers: int | None = None, scheduler: str | None = None,
+                 connect_timeout: float = 10.0):
         try:
             from dask.distributed import Client, LocalCluster
         except ImportError as err:  # pragma: no cover - depends on the install
@@ -171,7 +213,11 @@ class DaskExecutor(SerialExecutor):
         self.workers = workers or os.cpu_count() or 1
         self._cluster = None
         if scheduler:
-            self.client = Client(scheduler)
+            try:
+                self.client = Client(scheduler, timeout=connect_timeout)
+            except (OSError, TimeoutError) as err:
+                raise ExecutorUnavailable(f"cannot reach the dask scheduler at {scheduler} "
+                                          f"within {connect_timeout:g} s ({err})") from None
         else:
             self._cluster = LocalCluster(n_workers=self.workers, threads_per_worker=1,
                                          processes=True, dashboard_address=None)
@@ -194,8 +240,10 @@ class DaskExecutor(SerialExecutor):
                 outcomes[i] = Outcome(False, None, f"dask worker failed: {err!r}", 2)
             else:
                 if not ok:  # the evaluation itself raised: one more try
+                    first_error = value
                     ok, value = self._retry(fn, tasks[i])
-                    outcomes[i] = Outcome(ok, value if ok else None, None if ok else value, 2)
+                    outcomes[i] = Outcome(ok, value if ok else None,
+                                          first_error if ok else value, 2)
                 else:
                     outcomes[i] = Outcome(True, value, None, 1)
             if on_done:
@@ -214,14 +262,20 @@ class DaskExecutor(SerialExecutor):
             self._cluster.close()
 
 
+class ExecutorUnavailable(RuntimeError):
+    """The executor cannot start (a dask scheduler out of reach)."""
+
+
 def make_executor(kind: str | ExecutorConfig, workers: int | None = None,
                   scheduler: str | None = None):
+    timeout = 10.0
     if isinstance(kind, ExecutorConfig):
-        kind, workers, scheduler = kind.kind, kind.workers, kind.scheduler
+        kind, workers, scheduler, timeout = (kind.kind, kind.workers, kind.scheduler,
+                                             kind.connect_timeout)
     if kind == "serial":
         return SerialExecutor()
     if kind == "process":
         return ProcessExecutor(workers)
     if kind == "dask":
-        return DaskExecutor(workers, scheduler)
+        return DaskExecutor(workers, scheduler, timeout)
     raise ValueError(f"unknown executor {kind!r} (serial, process, dask)")

@@ -136,3 +136,31 @@ def test_raising_evaluations_are_retried_once_in_the_process_pool():
     failed = [e for e in record.records.evaluations if e.failed]
     assert len(failed) == PARAMS.population // 4
     assert all(e.attempts == 2 and "deliberate failure" in e.error for e in failed)
+
+
+def test_a_retried_evaluation_leaves_a_trace_in_the_store(tmp_path):
+    """An evaluation that fails once and succeeds on its retry is scored, and the store keeps
+    its attempts, the first error's text and the generation's count of retries."""
+    import sqlite3
+
+    from evoforage.driver import evolve_into_store
+    from evoforage.store.db import RunStore
+
+    flaky = tmp_path / "flaky"
+    flaky.mkdir()
+    problem = ToyProblem(flaky_every=6, flaky_dir=str(flaky))
+    store = RunStore(tmp_path / "r.db")
+    run_id = store.create_run(problem="toy", labels={}, config={"direction": "min"}, seed=1,
+                              generations=2, versions={})
+    params = PARAMS.model_copy(update={"generations": 2})
+    with ProcessExecutor(2) as ex:
+        evolve_into_store(problem, params, store, run_id, ex, seed=1)
+    conn = sqlite3.connect(tmp_path / "r.db")
+    rows = conn.execute("SELECT generation, attempts, failed, error, fitness FROM evaluations"
+                        " WHERE attempts > 1").fetchall()
+    per_gen = -(-PARAMS.population // 6)
+    assert len(rows) == 2 * per_gen
+    assert all(failed == 0 and "flaky first attempt" in error and fit is not None
+               for _, _, failed, error, fit in rows)
+    assert [r[0] for r in conn.execute("SELECT retried_evaluations FROM generations")] == \
+        [per_gen, per_gen]

@@ -34,6 +34,13 @@ def evaluate(task):
     xs = rng.uniform(-1, 1, 8)
     if task.get("fail"):
         raise RuntimeError("deliberate failure")
+    if task.get("flaky_dir"):  # fails on its first attempt only (a marker file remembers)
+        import os
+
+        marker = os.path.join(task["flaky_dir"], str(task["seed"]))
+        if not os.path.exists(marker):
+            open(marker, "w").close()
+            raise RuntimeError("flaky first attempt")
     err = 0.0
     for text, pset in zip(task["trees"], psets):
         fn = compile_tree(parse_tree(text, pset), pset)
@@ -45,15 +52,18 @@ class ToyProblem:
     name = "toy"
     direction = "min"
 
-    def __init__(self, n_trees=1, seed=1, fail_every=0):
+    def __init__(self, n_trees=1, seed=1, fail_every=0, flaky_every=0, flaky_dir=None):
         self.psets = [make_pset(name=f"toy{i}") for i in range(n_trees)]
         self.seed = seed
         self.fail_every = fail_every
+        self.flaky_every, self.flaky_dir = flaky_every, flaky_dir
         self.evaluate = evaluate
 
     def make_tasks(self, population, generation, rng):
         return [{"trees": ind.to_strings(), "seed": evaluation_seed(self.seed, generation, i),
-                 "fail": bool(self.fail_every and i % self.fail_every == 0)}
+                 "fail": bool(self.fail_every and i % self.fail_every == 0),
+                 "flaky_dir": self.flaky_dir if self.flaky_every and i % self.flaky_every == 0
+                 else None}
                 for i, ind in enumerate(population)]
 
     def assign(self, population, tasks, outcomes):
@@ -61,7 +71,7 @@ class ToyProblem:
         for k, (ind, task, out) in enumerate(zip(population, tasks, outcomes)):
             ind.fitness = out.value["error"] if out.ok else math.nan
             rows.append(EvaluationRecord(k, task["seed"], (k,), fitness=ind.fitness,
-                                         attempts=out.attempts) if out.ok else
+                                         attempts=out.attempts, error=out.error) if out.ok else
                         EvaluationRecord.failure(k, task["seed"], (k,), out.error, out.attempts))
         return GenerationRecords(rows)
 

@@ -99,7 +99,8 @@ class BountyProblem:
                 k, task["seed"], tuple(task["members"]), fitness=res["mean_total_bounty"],
                 individual_fitness=tuple(res["earned"]),
                 metrics={"experiment": task["experiment"], "completions": res["completions"],
-                         "steps": task["steps"]}, attempts=out.attempts))
+                         "steps": task["steps"]}, attempts=out.attempts,
+                error=out.error))
         for ind, values in zip(population, scores):
             ind.fitness = float(np.mean(values)) if values else math.nan
         return GenerationRecords(rows)

@@ -211,7 +211,8 @@ class ForagingProblem:
                 k, task["seed"], tuple(members), fitness=res["team_fitness"],
                 team_fitness=res["team_fitness"], individual_fitness=tuple(indiv),
                 metrics={"collected": res["collected"], "knocked_out": res["knocked_out"],
-                         "steps": res["steps"]}, attempts=out.attempts))
+                         "steps": res["steps"]}, attempts=out.attempts,
+                error=out.error))
         for ind, values in zip(population, scores):
             ind.fitness = float(np.mean(values)) if values else math.nan
         best, mean = team_statistics(team_values, "max")
