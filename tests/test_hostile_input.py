@@ -77,6 +77,15 @@ FLAG_CASES = {
     "--resume of a missing database": (["evolve", "--resume", "1", "--db", "{tmp}/none.db"],
                                        "no run database"),
     "report of a missing database": (["report", "--db", "{tmp}/none.db"], "no run database"),
+    "simulate --controller bogus": (["simulate", "3U", "--controller", "bogus"],
+                                    "unknown controller 'bogus'"),
+    "--render x.txt": (["simulate", "3U", "--steps", "5", "--render", "{tmp}/x.txt"],
+                       "give a .png"),
+    "bounty run --steps 1e12": (["bounty", "run", "--method", "simple", "--steps",
+                                 "1000000000000"], "between 1 and 10000000"),
+    "bounty evolve --steps 0": (["bounty", "evolve", "--steps", "0"], "--steps"),
+    "--scheduler without dask": (["evolve", "3U", "--scheduler", "tcp://127.0.0.1:1"],
+                                 "needs the dask executor"),
 }
 
 

@@ -20,6 +20,8 @@ import sys
 import time
 from typing import Any
 
+MAX_STEPS = 10_000_000  # 50 times the published horizon
+MAX_SEEDS = 10_000
 EXPERIMENT_NAMES = ("static", "dynamic-agents", "dynamic-tasks", "unreliable", "traps")
 
 
@@ -89,10 +91,10 @@ def _check_common(args: argparse.Namespace) -> None:
     args.seed = _int_option(args.seed, "--seed")
     if args.workers is not None:
         args.workers = _int_option(args.workers, "--workers")
-    if args.steps <= 0:
-        raise _BadInput(f"--steps must be positive (got {args.steps})")
-    if args.seeds <= 0:
-        raise _BadInput(f"--seeds must be positive (got {args.seeds})")
+    if not 0 < args.steps <= MAX_STEPS:
+        raise _BadInput(f"--steps must be between 1 and {MAX_STEPS} (got {args.steps})")
+    if not 0 < args.seeds <= MAX_SEEDS:
+        raise _BadInput(f"--seeds must be between 1 and {MAX_SEEDS} (got {args.seeds})")
     if args.seed < 0:
         raise _BadInput(f"--seed must be non-negative (got {args.seed})")
     if args.workers is not None and args.workers <= 0:

@@ -49,6 +49,12 @@ def cmd_simulate(args) -> int:
     from evoforage.progress import print_json
     from evoforage.store.db import RunStore
 
+    if args.render and Path(args.render).suffix.lower() not in (".png", ".gif"):
+        raise ConfigError("--render", None, "", f"{args.render}: give a .png (the last step) "
+                          "or a .gif (the episode)")
+    if not (args.controller in ("random", "heuristic") or args.controller.startswith("run:")):
+        raise ConfigError("--controller", None, "", f"unknown controller {args.controller!r} "
+                          "(random, heuristic, run:RUN_ID)")
     seed = args.seed
     recorded = None
     if args.controller.startswith("run:"):
@@ -89,10 +95,14 @@ def cmd_simulate(args) -> int:
     result = world.run_episode(controller, seed=seed, on_step=recorder)
     if args.render:
         Path(args.render).parent.mkdir(parents=True, exist_ok=True)
-        if recorder is not None:
-            recorder.save(args.render)
-        else:
-            render_png(world, args.render)
+        try:
+            if recorder is not None:
+                recorder.save(args.render)
+            else:
+                render_png(world, args.render)
+        except OSError as err:
+            raise ConfigError("--render", None, "", f"cannot write {args.render}: "
+                              f"{err.strerror or err}") from None
     out = result.to_dict()
     if args.json:
         out.pop("events")
