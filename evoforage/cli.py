@@ -97,6 +97,8 @@ def cmd_sweep(args) -> int:
                           "expected a problem name")
     plugin = get_problem(problem_name)
     name, experiments = plugin.load_study(loaded)  # the whole grid is validated first
+    if args.db is None:  # a study's own database: its runs never mix with other runs
+        args.db = str(Path(DEFAULT_DB).parent / f"{_file_name(name)}.db")
     store = RunStore(args.db)
     summaries = []
     plan = sweep_plan(store, plugin, experiments)
@@ -173,39 +175,50 @@ def cmd_report(args) -> int:
     if not rows:
         print(f"no runs in {args.db}")
         return 0
-    from rich.console import Console
-    from rich.table import Table
-
     def labels(r):
         return " ".join(str(v) for v in r["labels"].values())
 
-    console = Console()
-    table = Table(title=f"runs in {args.db}")
-    for col in ("run", "problem", "labels", "config", "gens", "status", "best", "final",
-                "best team", "final team", "retried"):
-        table.add_column(col, justify="right" if col in ("run", "gens", "best", "final",
-                                                         "best team", "final team",
-                                                         "retried") else "left")
-    for r in rows:
-        table.add_row(str(r["run_id"]), r["problem"], labels(r), r["fingerprint"],
-                      f"{r['generations_done']}/{r['generations_planned']}", r["status"],
-                      fmt(r["best_individual_fitness"]), fmt(r["final_individual_fitness"]),
-                      fmt(r["best_team_fitness"]), fmt(r["final_team_fitness"]),
-                      str(r["retried_evaluations"]))
-    console.print(table)
+    head = ("run", "problem", "labels", "config", "gens", "status", "best", "final", "team",
+            "final team", "retried")
+    body = [(str(r["run_id"]), r["problem"], labels(r), r["fingerprint"],
+             f"{r['generations_done']}/{r['generations_planned']}", r["status"],
+             fmt(r["best_individual_fitness"]), fmt(r["final_individual_fitness"]),
+             fmt(r["best_team_fitness"]), fmt(r["final_team_fitness"]),
+             str(r["retried_evaluations"])) for r in rows]
+    print_table(f"runs in {args.db} (best and final: the best individual's fitness; team: the "
+                "best team's)", head, body, right=("run", "gens", "best", "final", "team",
+                                                   "final team", "retried"))
     groups = group_rows(rows)
-    if groups:
-        gt = Table(title="across the seeds of one configuration (best fitness)")
-        for col in ("problem", "labels", "config", "runs", "individual mean ± std",
-                    "team mean ± std"):
-            gt.add_column(col)
-        for g in groups:
-            gt.add_row(g["problem"], labels(g), g["fingerprint"], str(g["runs"]),
-                       f"{fmt(g['individual_mean'])} ± {fmt(g['individual_std'])}",
-                       f"{fmt(g['team_mean'])} ± {fmt(g['team_std'])}"
-                       if g["team_mean"] is not None else "-")
-        console.print(gt)
+    print_table("across the seeds of one configuration (best fitness, mean ± std)",
+                ("problem", "labels", "config", "runs", "individual", "team"),
+                [(g["problem"], labels(g), g["fingerprint"], str(g["runs"]),
+                  f"{fmt(g['individual_mean'])} ± {fmt(g['individual_std'])}",
+                  f"{fmt(g['team_mean'])} ± {fmt(g['team_std'])}"
+                  if g["team_mean"] is not None else "-") for g in groups], right=("runs",))
     return 0
+
+
+def print_table(title: str, head: tuple, body: list[tuple], right: tuple = ()) -> None:
+    """A rich table in a terminal (cells fold, never cut); plain aligned text when piped."""
+    from rich.console import Console
+    from rich.table import Table
+
+    console = Console()
+    if console.is_terminal:
+        table = Table(title=title)
+        for col in head:
+            table.add_column(col, justify="right" if col in right else "left",
+                             overflow="fold")
+        for row in body:
+            table.add_row(*row)
+        console.print(table)
+        return
+    widths = [max(len(str(x)) for x in column) for column in zip(head, *body)]
+    print(title)
+    for row in (head, *body):
+        print("  ".join(str(x).rjust(w) if h in right else str(x).ljust(w)
+                        for x, w, h in zip(row, widths, head)).rstrip())
+    print()
 
 
 def _run_and_plugin(store, run_id: int):
@@ -318,7 +331,8 @@ def build_parser(evolve_problem: str = DEFAULT_PROBLEM) -> argparse.ArgumentPars
 
     sweep = sub.add_parser("sweep", help="a study: a grid of runs into one database (resumable)")
     sweep.add_argument("study", help="STUDY.yaml (its `problem:` says which; default foraging)")
-    sweep.add_argument("--db", default=DEFAULT_DB, help=f"run database (default {DEFAULT_DB})")
+    sweep.add_argument("--db", default=None, help=f"run database (default "
+                                                  f"{Path(DEFAULT_DB).parent}/STUDY-NAME.db)")
     sweep.add_argument("--workers", type=positive_int, help="worker processes per run")
     sweep.add_argument("--json", action="store_true", help="print the summary as JSON")
     sweep.add_argument("--quiet", action="store_true", help="no progress bars")
@@ -371,6 +385,13 @@ def build_parser(evolve_problem: str = DEFAULT_PROBLEM) -> argparse.ArgumentPars
     return parser
 
 
+def _file_name(name: str) -> str:
+    """A study name as a file name."""
+    import re
+
+    return re.sub(r"[^A-Za-z0-9._-]+", "-", name).strip("-.") or "study"
+
+
 def _db_of(argv: list[str]) -> str:
     for i, arg in enumerate(argv):
         if arg == "--db" and i + 1 < len(argv):
@@ -418,8 +439,10 @@ def main(argv: list[str] | None = None) -> int:
     except sqlite3.DatabaseError as err:  # damaged below what the store checks on opening
         print(f"error: {_db_of(argv)}: the run database is corrupt ({err})", file=sys.stderr)
         return 2
-    except BrokenPipeError:  # `evoforage report --json | head`
-        sys.stderr.close()
+    except BrokenPipeError:  # `evoforage report --json | head`: the reader has gone
+        import os
+
+        os.dup2(os.open(os.devnull, os.O_WRONLY), sys.stdout.fileno())
         return 0
     except KeyboardInterrupt:
         print("interrupted: resume with `evoforage evolve --resume RUN_ID`", file=sys.stderr)

@@ -56,10 +56,14 @@ def evolve_with_progress(problem, params, store, run_id: int, executor, *, seed:
             progress.add_task("study runs", total=study[1], completed=study[0], best=study[2])
         gen_bar = progress.add_task("generations", total=params.generations,
                                     completed=done_before, best="")
-        eval_bar = progress.add_task("evaluations", total=per_gen, best="")
+        # the first evaluations also start the workers and compile their numba kernels
+        # (once per install: they are cached), which can take half a minute on its own
+        eval_bar = progress.add_task("evaluations", total=per_gen,
+                                     best="starting workers (numba compiles its kernels on a "
+                                          "first run)…")
 
         def on_evaluated(n):
-            progress.advance(eval_bar, n)
+            progress.update(eval_bar, advance=n, best="")
 
         def on_generation(gen, stats):
             for key, v in (("ind", stats.best_individual_fitness),

@@ -26,6 +26,7 @@ import json
 import math
 import os
 import sqlite3
+import sys
 import time
 from pathlib import Path
 
@@ -129,7 +130,10 @@ class RunStore:
         if self.path.is_dir():
             raise StoreError(f"--db {self.path} is a directory, not a database file")
         try:
-            self.path.parent.mkdir(parents=True, exist_ok=True)
+            if not self.path.parent.exists():
+                self.path.parent.mkdir(parents=True)
+                print(f"note: created the directory {self.path.parent}/ for {self.path.name}",
+                      file=sys.stderr)
         except OSError as err:
             raise StoreError(f"--db {self.path}: cannot create its directory ({err.strerror})") from None
         conn = None

@@ -1,0 +1,47 @@
+"""`report` pools only runs of one configuration, reads well when piped, and survives a
+closed pipe."""
+
+import json
+import subprocess
+import sys
+
+from evoforage.analysis.data import open_db, study_table
+from evoforage.cli import main
+
+
+def evolve(db, *extra):
+    assert main(["evolve", "3U", "--task", "small", "--preset", "smoke", "--executor", "serial",
+                 "--gens", "1", "--db", str(db), "--quiet", *extra]) == 0
+
+
+def test_runs_that_differ_in_a_setting_are_not_pooled(tmp_path, capsys):
+    db = tmp_path / "r.db"
+    for seed in ("1", "2"):
+        evolve(db, "--seed", seed)
+    evolve(db, "--robots", "5")  # same labels (3U small), another configuration
+    capsys.readouterr()
+    assert main(["report", "--db", str(db)]) == 0
+    out = capsys.readouterr().out
+    groups = out.split("across the seeds")[1].strip().splitlines()[2:]
+    assert sorted(line.split()[-7] for line in groups) == ["1", "2"]  # runs per configuration
+    table = study_table(open_db(db))
+    assert sorted(table.runs) == [1, 2] and table.configuration.nunique() == 2
+    assert all("[" in c for c in table.configuration)  # the fingerprint tells them apart
+
+
+def test_piped_report_is_plain_and_json_survives_a_closed_pipe(tmp_path, capsys):
+    db = tmp_path / "r.db"
+    evolve(db)
+    capsys.readouterr()
+    assert main(["report", "--db", str(db)]) == 0
+    out = capsys.readouterr().out
+    assert "…" not in out and "3U small heterogeneous/individual" in out
+    # the reader goes away before the report is written (as `| head` does after its lines)
+    proc = subprocess.Popen([sys.executable, "-m", "evoforage.cli", "report", "--json", "--db",
+                             str(db)], stdout=subprocess.PIPE, stderr=subprocess.PIPE)
+    proc.stdout.close()
+    err = proc.stderr.read().decode()
+    assert proc.wait() == 0 and err == ""
+    rows = json.loads(subprocess.run([sys.executable, "-m", "evoforage.cli", "report", "--json",
+                                      "--db", str(db)], capture_output=True, text=True).stdout)
+    assert rows[0]["labels"]["morphology"] == "3U"
