@@ -363,7 +363,8 @@ def build_parser(evolve_problem: str = DEFAULT_PROBLEM) -> argparse.ArgumentPars
     plot.add_argument("--db", default=DEFAULT_DB, help=f"run database (default {DEFAULT_DB})")
     plot.add_argument("--run", type=int, action="append", metavar="RUN_ID",
                       help="limit to these runs (repeatable); `tree` takes one")
-    plot.add_argument("-o", "--output", required=True, metavar="OUT.png")
+    plot.add_argument("-o", "--output", required=True, metavar="OUT.png",
+                      help="the picture to write (required)")
     plot.set_defaults(func=cmd_plot)
 
     from evoforage.bench import register as register_bench

@@ -44,15 +44,16 @@ def register(sub: Any) -> None:
     """Add ``run`` and ``table`` under ``evoforage bounty`` (``evolve`` is generic)."""
     r = sub.add_parser("run", help="run one method in one experiment over seeds")
     r.add_argument("--method", default=None,
-                   help="random, simple, complex, simpler, complexr, simplep, complexp, exclusive, "
+                   help="required: random, simple, complex, simpler, complexr, simplep, complexp, exclusive, "
                         "auction, greedy, greedy-expected, simple-abandon, complex-abandon, "
                         "<method>-abandon-remaining (case-insensitive)")
     r.add_argument("--experiment", default="static",
-                   help="static, dynamic-agents, dynamic-tasks, unreliable, traps")
-    r.add_argument("--steps", default=200_000)
-    r.add_argument("--seeds", default=1, help="number of seeds")
-    r.add_argument("--seed", default=0, help="first seed")
-    r.add_argument("--workers", default=1)
+                   help="static, dynamic-agents, dynamic-tasks, unreliable, traps "
+                        "(default static)")
+    r.add_argument("--steps", default=200_000, help="steps per run (default 200000)")
+    r.add_argument("--seeds", default=1, help="number of seeds (default 1)")
+    r.add_argument("--seed", default=0, help="first seed (default 0)")
+    r.add_argument("--workers", default=1, help="processes (default 1)")
     r.add_argument("--original", action="store_true",
                    help="original simulator's variants where it differs from the document")
     r.add_argument("--json", action="store_true", help="print one JSON object")
@@ -65,9 +66,9 @@ def register(sub: Any) -> None:
                    help="comma-separated (default: the document's four)")
     t.add_argument("--methods", default=None,
                    help="comma-separated (default: each document table's methods)")
-    t.add_argument("--steps", default=200_000)
-    t.add_argument("--seeds", default=25)
-    t.add_argument("--seed", default=0, help="first seed")
+    t.add_argument("--steps", default=200_000, help="steps per run (default 200000)")
+    t.add_argument("--seeds", default=25, help="number of seeds (default 25)")
+    t.add_argument("--seed", default=0, help="first seed (default 0)")
     t.add_argument("--workers", default=None,
                    help="processes (default: os.cpu_count())")
     t.add_argument("--original", action="store_true",
@@ -75,7 +76,8 @@ def register(sub: Any) -> None:
     t.add_argument("--json", action="store_true", help="print one JSON object")
     t.add_argument("--plot", default=None, metavar="PNG",
                    help="total bounty over time, one panel per experiment")
-    t.add_argument("--db", default=None, help="run database for run:RUN_ID methods")
+    t.add_argument("--db", default=None, help="run database for run:RUN_ID methods "
+                                               "(default runs/evoforage.db)")
     t.set_defaults(func=cmd_table)
 
 
