@@ -170,9 +170,8 @@ def generic_overrides(options: dict) -> dict:
     """The engine's flags as settings: population and generations, executor, seed."""
     gp = {k: options[f] for k, f in (("population", "pop"), ("generations", "gens"))
           if options.get(f) is not None}
-    executor = {k: options[k] for k in ("kind", "workers", "scheduler") if options.get(k)}
-    if options.get("executor"):
-        executor["kind"] = options["executor"]
+    executor = {k: options[f] for k, f in (("kind", "executor"), ("workers", "workers"),
+                                           ("scheduler", "scheduler")) if options.get(f)}
     out: dict = {}
     if gp:
         out["gp"] = gp
