@@ -1,4 +1,4 @@
-# Morphology 1T (SPEC §A). Bearings in degrees, counter-clockwise, 0 = straight ahead.
+# Morphology 1T (the foraging report's list). Bearings in degrees, counter-clockwise, 0 = straight ahead.
 name: 1T
 sensors:
   - type: typed

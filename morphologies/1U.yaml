@@ -1,4 +1,4 @@
-# Morphology 1U (SPEC §A). Bearings in degrees, counter-clockwise, 0 = straight ahead.
+# Morphology 1U (the foraging report's list). Bearings in degrees, counter-clockwise, 0 = straight ahead.
 name: 1U
 sensors:
   - type: ultrasonic

@@ -1,4 +1,4 @@
-# Morphology 3T (SPEC §A). Bearings in degrees, counter-clockwise, 0 = straight ahead.
+# Morphology 3T (the foraging report's list). Bearings in degrees, counter-clockwise, 0 = straight ahead.
 name: 3T
 sensors:
   - type: typed

@@ -1,4 +1,4 @@
-# Morphology 3U (SPEC §A). Bearings in degrees, counter-clockwise, 0 = straight ahead.
+# Morphology 3U (the foraging report's list). Bearings in degrees, counter-clockwise, 0 = straight ahead.
 name: 3U
 sensors:
   - type: ultrasonic

@@ -1,4 +1,4 @@
-# Morphology 4U4T (SPEC §A). Bearings in degrees, counter-clockwise, 0 = straight ahead.
+# Morphology 4U4T (the foraging report's list). Bearings in degrees, counter-clockwise, 0 = straight ahead.
 name: 4U4T
 sensors:
   - type: ultrasonic

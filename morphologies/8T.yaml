@@ -1,4 +1,4 @@
-# Morphology 8T (SPEC §A). Bearings in degrees, counter-clockwise, 0 = straight ahead.
+# Morphology 8T (the foraging report's list). Bearings in degrees, counter-clockwise, 0 = straight ahead.
 name: 8T
 sensors:
   - type: typed

@@ -1,4 +1,4 @@
-# Morphology 8U (SPEC §A). Bearings in degrees, counter-clockwise, 0 = straight ahead.
+# Morphology 8U (the foraging report's list). Bearings in degrees, counter-clockwise, 0 = straight ahead.
 name: 8U
 sensors:
   - type: ultrasonic

@@ -1,4 +1,5 @@
-"""The typed primitive set of evolved bounty-hunting allocation policies (SPEC §B).
+"""The typed primitive set of evolved bounty-hunting allocation policies (Wicke, Freelan &
+Luke, "Bounty hunters and multiagent task allocation", AAMAS 2015).
 
 A tree scores every available task for one deciding agent at once: its inputs are numpy
 arrays with one entry per task, built only from what that agent can know, and the agent

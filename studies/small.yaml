@@ -1,4 +1,4 @@
-# A small version of the document's study, about ten minutes on 2 cores:
+# A small version of the foraging report's study (README, `evoforage sweep`, gives its time):
 # 8 morphologies x 3 tasks x 2 seeds, 60 individuals x 10 generations, 10 robots, 1200 steps.
 name: small-morphology-study
 morphologies: [1U, 1T, 3U, 3T, 8U, 8T, 4U3T, 4U4T]

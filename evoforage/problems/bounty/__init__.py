@@ -1,4 +1,5 @@
-"""Bounty-hunting task allocation (SPEC section B, document 000).
+"""Bounty-hunting task allocation (Wicke, Freelan & Luke, "Bounty hunters and multiagent task
+allocation", AAMAS 2015).
 
 Light to import: the numba engine is loaded on first use of a name below.
 

@@ -55,24 +55,24 @@ def register(sub: Any) -> None:
     r.add_argument("--seed", default=0, help="first seed (default 0)")
     r.add_argument("--workers", default=1, help="processes (default 1)")
     r.add_argument("--original", action="store_true",
-                   help="original simulator's variants where it differs from the document")
+                   help="original simulator's variants where it differs from the paper")
     r.add_argument("--json", action="store_true", help="print one JSON object")
     r.add_argument("--db", default=None,
                    help="run database for run:RUN_ID methods (default runs/evoforage.db)")
     r.set_defaults(func=cmd_run)
 
-    t = sub.add_parser("table", help="document-style tables (and plots) over seeds")
+    t = sub.add_parser("table", help="the paper's tables (and plots) over seeds")
     t.add_argument("--experiments", default=",".join(EXPERIMENT_NAMES[:4]),
-                   help="comma-separated (default: the document's four)")
+                   help="comma-separated (default: the paper's four)")
     t.add_argument("--methods", default=None,
-                   help="comma-separated (default: each document table's methods)")
+                   help="comma-separated (default: each of the paper's tables' methods)")
     t.add_argument("--steps", default=200_000, help="steps per run (default 200000)")
     t.add_argument("--seeds", default=25, help="number of seeds (default 25)")
     t.add_argument("--seed", default=0, help="first seed (default 0)")
     t.add_argument("--workers", default=None,
                    help="processes (default: os.cpu_count())")
     t.add_argument("--original", action="store_true",
-                   help="original simulator's variants where it differs from the document")
+                   help="original simulator's variants where it differs from the paper")
     t.add_argument("--json", action="store_true", help="print one JSON object")
     t.add_argument("--plot", default=None, metavar="PNG",
                    help="total bounty over time, one panel per experiment")
@@ -184,7 +184,7 @@ def cmd_table(args: argparse.Namespace) -> int:
     options = {"original": True} if args.original else {}
     t0 = time.perf_counter()
     if methods is None:
-        # each experiment with its document table's methods
+        # each experiment with its table's methods in the paper
         results: dict[str, list[st.MethodStats]] = {}
         all_methods = st.document_methods(experiments)
         full = st.evaluate(all_methods, experiments, steps=args.steps, seeds=args.seeds,

@@ -69,7 +69,7 @@ PRESETS: dict[str, dict] = {
     # the Quickstart: a few minutes, enough to see fitness rise
     "quick": {"gp": {"population": 100, "generations": 20}, "teams": {"shuffles": 1, "episodes": 2},
               "steps": 3000, "robots": 20},
-    # the document's parameters
+    # the foraging report's parameters
     "paper": {"gp": {}, "teams": {}, "steps": None, "robots": None},
 }
 
