@@ -38,8 +38,11 @@ def cmd_evolve(args) -> int:
         run_id = args.resume
         overrides = {k: v for k, v in (("kind", args.executor), ("workers", args.workers),
                                        ("scheduler", args.scheduler)) if v}
-        if overrides:
-            exp = exp.model_copy(update={"executor": exp.executor.model_copy(update=overrides)})
+        if overrides:  # where this sitting runs its evaluations; the run stays the same
+            from evoforage.config import validate
+
+            executor = validate(type(exp.executor), {**exp.executor.model_dump(), **overrides})
+            exp = exp.model_copy(update={"executor": executor})
     else:
         options = {k: v for k, v in vars(args).items() if v is not None}
         exp = plugin.resolve(args.config, options)
