@@ -151,6 +151,25 @@ def cmd_report(args) -> int:
     from evoforage.progress import fmt, print_json
     from evoforage.store.db import RunStore
 
+    if args.claims and not args.study:
+        raise ConfigError("--claims", None, "", "--claims goes with --study")
+    if args.study and args.claims:
+        from evoforage.analysis.data import generations, open_db
+        from evoforage.problems.foraging.claims import check_claims, format_claims, last_generation
+
+        last = last_generation(generations(open_db(args.db)))
+        mixed = last.groupby(["morphology", "task"]).configuration.nunique()
+        if (mixed > 1).any():
+            first = mixed[mixed > 1].index[0]
+            raise ConfigError("--claims", None, "", f"{args.db} holds runs of several "
+                              f"configurations of {first[0]} {first[1]}; check claims on one "
+                              f"study's database")
+        claims = check_claims(last)
+        if args.json:
+            print_json([c.to_dict() for c in claims])
+        else:
+            print(format_claims(claims))
+        return 0
     if args.study:
         from evoforage.analysis.data import open_db, study_table
 
@@ -347,6 +366,9 @@ def build_parser(evolve_problem: str = DEFAULT_PROBLEM) -> argparse.ArgumentPars
     rep.add_argument("--json", action="store_true", help="print the rows as JSON")
     rep.add_argument("--study", action="store_true",
                      help="the foraging study's Figure 11/12 as a table: morphology x task")
+    rep.add_argument("--claims", action="store_true",
+                     help="with --study: the report's claims about morphologies, each checked "
+                          "with Mann-Whitney U tests (Holm-corrected)")
     rep.set_defaults(func=cmd_report)
 
     show = sub.add_parser("show", help="the best individual's trees of a run")

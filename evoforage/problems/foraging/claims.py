@@ -1,0 +1,257 @@
+"""The foraging report's claims about sensor morphologies, checked against a study database.
+
+Each claim of the report's Results and Discussion becomes a family of one-sided Mann–Whitney U
+tests over the runs' last-generation maximum team (or individual) fitness, one value per seed;
+the p-values of a family are Holm-corrected at α = 0.05. A claim
+
+* **holds** when every comparison it makes is significant in the claimed direction;
+* **does not hold** when some comparison is significant the other way, or the means order
+  the morphologies against the claim and the seeds are enough to tell;
+* is **undecided** when the means agree with the claim but the tests cannot separate them —
+  either too few seeds for any difference to reach significance after the correction (the
+  smallest p-value the test can give with n and m seeds is ``1 / C(n + m, n)``), or an effect
+  too small for the seeds there are.
+
+The claims (the report, section 5.1, and its Figures 11 and 12):
+
+1. 3U is the best morphology on the medium and large tasks (team fitness).
+2. The typed-only morphologies (1T, 3T, 8T) are the three worst (team fitness, every task).
+3. Adding sensors to 3U (8U, 4U3T, 4U4T) does not help and may harm (team fitness, every
+   task): none is better than 3U.
+4. 1T and 1U under-perform on medium and large: each is worse than 3U.
+5. 8U is an outlier in individual fitness on the small task, without a team-fitness gain.
+
+Usage::
+
+    rows = check_claims(last_generation_frame)      # or `evoforage report --study --claims`
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+
+import numpy as np
+import pandas as pd
+from scipy.stats import mannwhitneyu
+
+ALPHA = 0.05
+TYPED_ONLY = ("1T", "3T", "8T")
+ADDED_TO_3U = ("8U", "4U3T", "4U4T")
+
+__all__ = ["Claim", "Comparison", "check_claims", "format_claims", "last_generation"]
+
+
+def last_generation(gens: pd.DataFrame) -> pd.DataFrame:
+    """One row per foraging run: its last generation (from
+    :func:`evoforage.analysis.data.generations`)."""
+    gens = gens[gens.problem == "foraging"]
+    return gens.loc[gens.groupby("run_id").generation.idxmax()]
+
+
+@dataclass
+class Comparison:
+    """``a`` claimed ``direction`` ("greater" / "less") than ``b`` on ``task`` and ``measure``."""
+
+    task: str
+    measure: str
+    a: str
+    b: str
+    direction: str
+    p: float = math.nan
+    p_min: float = math.nan  # the smallest p-value the seeds allow
+    mean_a: float = math.nan
+    mean_b: float = math.nan
+    significant: bool = False
+    against: bool = False  # significant in the other direction
+
+    def text(self) -> str:
+        sign = ">" if self.direction == "greater" else "<"
+        return (f"{self.task} {self.measure}: {self.a} {sign} {self.b} "
+                f"({self.mean_a:.1f} vs {self.mean_b:.1f}, p={self.p:.3g})")
+
+
+@dataclass
+class Claim:
+    number: int
+    text: str
+    comparisons: list[Comparison] = field(default_factory=list)
+    verdict: str = ""
+    reason: str = ""
+
+    def to_dict(self) -> dict:
+        return {"claim": self.number, "text": self.text, "verdict": self.verdict,
+                "reason": self.reason,
+                "comparisons": [{k: v for k, v in c.__dict__.items()} for c in self.comparisons]}
+
+
+def _holm(pvalues: list[float]) -> list[bool]:
+    """Holm–Bonferroni step-down at ``ALPHA``: which hypotheses are rejected."""
+    order = sorted(range(len(pvalues)), key=lambda i: pvalues[i])
+    rejected = [False] * len(pvalues)
+    for rank, i in enumerate(order):
+        if pvalues[i] <= ALPHA / (len(pvalues) - rank):
+            rejected[i] = True
+        else:
+            break
+    return rejected
+
+
+def _values(last: pd.DataFrame, morphology: str, task: str, measure: str) -> np.ndarray:
+    column = f"best_{measure}_fitness"
+    sel = last[(last.morphology == morphology) & (last.task == task)]
+    return sel[column].dropna().to_numpy(dtype=float)
+
+
+def _test(last: pd.DataFrame, comparisons: list[Comparison]) -> None:
+    """Fill in each comparison's p-values and means, then Holm-correct the family, in both
+    directions (the claimed one, and the opposite one to see a claim contradicted)."""
+    claimed, opposite = [], []
+    for c in comparisons:
+        x, y = (_values(last, c.a, c.task, c.measure), _values(last, c.b, c.task, c.measure))
+        if len(x) == 0 or len(y) == 0:
+            claimed.append(1.0)
+            opposite.append(1.0)
+            continue
+        c.mean_a, c.mean_b = float(x.mean()), float(y.mean())
+        c.p_min = 1.0 / math.comb(len(x) + len(y), len(x))
+        if np.all(x == x[0]) and np.all(y == x[0]):
+            c.p, p_other = 1.0, 1.0  # every value the same: nothing to tell apart
+        else:
+            other = "less" if c.direction == "greater" else "greater"
+            c.p = float(mannwhitneyu(x, y, alternative=c.direction).pvalue)
+            p_other = float(mannwhitneyu(x, y, alternative=other).pvalue)
+        claimed.append(c.p)
+        opposite.append(p_other)
+    for c, sig, against in zip(comparisons, _holm(claimed), _holm(opposite)):
+        c.significant, c.against = sig, against
+
+
+def _verdict(claim: Claim, any_direction: bool = False) -> None:
+    """``any_direction``: the claim is "not better" (a null claim): it holds unless a
+    comparison is significant against it, and is then never merely undecided."""
+    cs = [c for c in claim.comparisons if not math.isnan(c.mean_a) and not math.isnan(c.mean_b)]
+    if not cs:
+        claim.verdict, claim.reason = "undecided", "the study has no runs for it"
+        return
+    against = [c for c in cs if c.against]
+    if any_direction:
+        if against:
+            claim.verdict = "does not hold"
+            claim.reason = "significantly better than 3U: " + "; ".join(c.text() for c in against)
+        else:
+            worse = [c for c in cs if c.significant]
+            claim.verdict = "holds"
+            claim.reason = ("none is significantly better than 3U"
+                            + (f"; significantly worse: {', '.join(c.a for c in worse)}"
+                               if worse else ""))
+        return
+    if against:
+        claim.verdict = "does not hold"
+        claim.reason = "significant the other way: " + "; ".join(c.text() for c in against)
+        return
+    if all(c.significant for c in cs):
+        claim.verdict, claim.reason = "holds", f"all {len(cs)} comparisons significant"
+        return
+    wrong_order = [c for c in cs if (c.mean_a < c.mean_b) == (c.direction == "greater")
+                   and c.mean_a != c.mean_b]
+    weakest = min(c.p_min for c in cs)
+    corrected = ALPHA / len(cs)
+    if weakest > corrected:
+        claim.verdict = "undecided"
+        claim.reason = (f"too few seeds: the smallest p-value they allow ({weakest:.3g}) is above "
+                        f"the corrected threshold ({corrected:.3g})")
+    elif wrong_order:
+        claim.verdict = "does not hold"
+        claim.reason = ("the means order them against the claim (not significantly): "
+                        + "; ".join(c.text() for c in wrong_order))
+    else:
+        unsure = [c for c in cs if not c.significant]
+        claim.verdict = "undecided"
+        claim.reason = ("in the claimed order, but not significant after Holm: "
+                        + "; ".join(c.text() for c in unsure))
+
+
+def _mean(last: pd.DataFrame, morphology: str, task: str, measure: str) -> float:
+    values = _values(last, morphology, task, measure)
+    return float(values.mean()) if len(values) else -math.inf
+
+
+def _best(last, morphs, task, measure, exclude=()) -> str | None:
+    """The morphology with the highest mean (the closest rival of a claimed best)."""
+    pool = [m for m in morphs if m not in exclude]
+    return max(pool, key=lambda m: _mean(last, m, task, measure)) if pool else None
+
+
+def check_claims(last: pd.DataFrame) -> list[Claim]:
+    """The claims against ``last``: one row per run with ``morphology``, ``task``,
+    ``best_team_fitness`` and ``best_individual_fitness`` of its last generation.
+
+    "X is the best" is tested against its closest rival (the other morphology with the highest
+    mean), and "these are the worst" as the best of them against the worst of the rest, per
+    task: the hardest comparison decides, and the family stays small enough for the seeds."""
+    morphs = sorted(set(last.morphology))
+    tasks = [t for t in ("small", "medium", "large") if t in set(last.task)]
+    hard = [t for t in ("medium", "large") if t in tasks]
+    claims = []
+    has_3u = "3U" in morphs
+
+    c = Claim(1, "3U is the best morphology on the medium and large tasks (team fitness)")
+    if has_3u and len(morphs) > 1:
+        c.comparisons = [Comparison(t, "team", "3U", _best(last, morphs, t, "team", ("3U",)),
+                                    "greater") for t in hard]
+    claims.append(c)
+
+    c = Claim(2, "the typed-only morphologies (1T, 3T, 8T) are the three worst (team fitness)")
+    typed = [m for m in TYPED_ONLY if m in morphs]
+    others = [m for m in morphs if m not in TYPED_ONLY]
+    if typed and others:
+        c.comparisons = [Comparison(t, "team", _best(last, typed, t, "team"),
+                                    min(others, key=lambda m: _mean(last, m, t, "team")), "less")
+                         for t in tasks]
+    claims.append(c)
+
+    c = Claim(3, "adding sensors to 3U (8U, 4U3T, 4U4T) does not help, and may harm "
+                 "(team fitness)")
+    if has_3u:
+        c.comparisons = [Comparison(t, "team", m, "3U", "less") for t in tasks
+                         for m in ADDED_TO_3U if m in morphs]
+    claims.append(c)
+
+    c = Claim(4, "1T and 1U under-perform 3U on medium and large (team fitness)")
+    if has_3u:
+        c.comparisons = [Comparison(t, "team", m, "3U", "less") for t in hard
+                         for m in ("1T", "1U") if m in morphs]
+    claims.append(c)
+
+    c = Claim(5, "8U is an outlier in individual fitness on the small task, without a "
+                 "team-fitness gain")
+    if "8U" in morphs and "small" in tasks and len(morphs) > 1:
+        c.comparisons = [Comparison("small", "individual", "8U",
+                                    _best(last, morphs, "small", "individual", ("8U",)),
+                                    "greater")]
+    claims.append(c)
+
+    for claim in claims:
+        if claim.comparisons:
+            _test(last, claim.comparisons)
+        _verdict(claim, any_direction=claim.number == 3)
+    if claims[4].verdict == "holds":  # the second half: no team-fitness gain on small
+        team = [Comparison("small", "team", "8U", _best(last, morphs, "small", "team", ("8U",)),
+                           "greater")]
+        _test(last, team)
+        if team[0].significant:
+            claims[4].verdict = "does not hold"
+            claims[4].reason = "8U's team fitness is significantly higher too: " + team[0].text()
+        else:
+            claims[4].reason += f"; team fitness not significantly higher ({team[0].text()})"
+    return claims
+
+
+def format_claims(claims: list[Claim]) -> str:
+    lines = [f"the foraging report's claims: one-sided Mann–Whitney U on the last generation's "
+             f"maximum fitness per seed, Holm-corrected within each claim at α = {ALPHA}"]
+    for c in claims:
+        lines.append(f"{c.number}. {c.text}")
+        lines.append(f"   {c.verdict.upper()}: {c.reason}")
+    return "\n".join(lines)

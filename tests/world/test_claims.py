@@ -1,0 +1,80 @@
+"""The foraging report's claims, checked on hand-built study results with known answers, and
+end to end on a real (small) study database."""
+
+import json
+
+import numpy as np
+import pandas as pd
+
+from evoforage.cli import main
+from evoforage.problems.foraging.claims import check_claims
+
+MORPHS = ["1U", "1T", "3U", "3T", "8U", "8T", "4U3T", "4U4T"]
+
+
+def frame(team, individual=None, seeds=6, spread=1.0, rng=None):
+    """Runs with the given mean team (and individual) fitness per morphology and task."""
+    rng = rng or np.random.default_rng(0)
+    rows = []
+    for (morph, task), mean in team.items():
+        for s in range(seeds):
+            ind = (individual or {}).get((morph, task), 5.0)
+            rows.append({"run_id": len(rows), "morphology": morph, "task": task,
+                         "best_team_fitness": mean + rng.normal(0, spread),
+                         "best_individual_fitness": ind + rng.normal(0, spread / 10)})
+    return pd.DataFrame(rows)
+
+
+def as_in_the_report():
+    base = {"1U": 50, "1T": 20, "3U": 95, "3T": 25, "8U": 70, "8T": 22, "4U3T": 75, "4U4T": 72}
+    team = {(m, t): v - (5 if t == "large" else 0) for m, v in base.items()
+            for t in ("small", "medium", "large")}
+    individual = {(m, "small"): (12.0 if m == "8U" else 5.0) for m in MORPHS}
+    return team, individual
+
+
+def verdicts(claims):
+    return {c.number: c.verdict for c in claims}
+
+
+def test_every_claim_holds_where_the_results_are_as_the_report_says():
+    team, individual = as_in_the_report()
+    assert verdicts(check_claims(frame(team, individual))) == {
+        1: "holds", 2: "holds", 3: "holds", 4: "holds", 5: "holds"}
+
+
+def test_a_rival_better_than_3u_breaks_claim_1_and_3():
+    team, individual = as_in_the_report()
+    team[("4U3T", "large")] = 120
+    claims = check_claims(frame(team, individual))
+    assert verdicts(claims)[1] == "does not hold" and verdicts(claims)[3] == "does not hold"
+    assert "4U3T" in claims[0].reason
+
+
+def test_two_seeds_cannot_decide():
+    team, individual = as_in_the_report()
+    claims = check_claims(frame(team, individual, seeds=2))
+    assert verdicts(claims)[1] == "undecided" and "too few seeds" in claims[0].reason
+
+
+def test_an_8u_team_gain_breaks_claim_5():
+    team, individual = as_in_the_report()
+    team[("8U", "small")] = 130
+    assert verdicts(check_claims(frame(team, individual)))[5] == "does not hold"
+
+
+def test_claims_from_a_study_database(tmp_path, capsys):
+    study = tmp_path / "study.yaml"
+    study.write_text("name: tiny\nmorphologies: [1U, 3U, 8U]\ntasks: [small, medium]\nseeds: 2\n"
+                     "preset: smoke\ngp: {generations: 1, population: 10}\n"
+                     "executor: {kind: serial}\n")
+    db = tmp_path / "s.db"
+    assert main(["sweep", str(study), "--db", str(db), "--quiet"]) == 0
+    capsys.readouterr()
+    assert main(["report", "--study", "--claims", "--db", str(db), "--json"]) == 0
+    claims = json.loads(capsys.readouterr().out)
+    assert [c["claim"] for c in claims] == [1, 2, 3, 4, 5]
+    # two seeds can decide nothing; claims about absent morphologies have nothing to test
+    assert claims[0]["verdict"] == "undecided" and claims[1]["reason"].startswith("the study has")
+    assert main(["report", "--study", "--claims", "--db", str(db)]) == 0
+    assert "Holm" in capsys.readouterr().out
