@@ -25,7 +25,7 @@ from __future__ import annotations
 
 from typing import Any
 
-from .simulator import BountyConfig, corner_ring
+from .config import BountyConfig, corner_ring
 
 EXPERIMENTS = ("static", "dynamic-agents", "dynamic-tasks", "unreliable", "traps")
 

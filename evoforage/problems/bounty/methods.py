@@ -1,4 +1,7 @@
-"""Task-choice methods of the bounty-hunting world (SPEC section B).
+"""Task-choice methods of the bounty-hunting world.
+
+The methods of Wicke, Freelan and Luke, "Bounty Hunters and Multiagent Task Allocation"
+(AAMAS 2015), as presented in Sean Luke's lectures on distributed task allocation.
 
 Every agent keeps, per task class i, a time estimate ``T_i`` and a success
 probability ``P_i`` (Complex: ``P_{i,a}`` per other agent a), all starting at
@@ -22,16 +25,16 @@ none).  Ties go to the lowest class index (the original's strict ``>``
 scan).  Every agent maintains all tables whatever its method (they cost
 nothing and feed the ``scored`` features).
 
-Where the document is ambiguous, the choices made here (the original MASON
-code was consulted where it helps):
+Where the paper is ambiguous, the choices made here (the original MASON
+simulator was consulted where it helps):
 
-* "presently committed to i" (document) vs "committed at its last
-  completion" (SPEC, original ``getLastAgentsWorkingOnTask``): the latter.
+* "presently committed to i" (the paper's wording) vs "committed at its last
+  completion" (the original's ``getLastAgentsWorkingOnTask``): the latter.
 * Exclusive: Simple's rule restricted to tasks nobody has committed to (no
   one can lose, so P stays 1 and the rule is B/T).
-* Greedy: ``B / max(1, |home - centre|_1)`` over uncommitted tasks (SPEC;
-  the original's ``SemiOptimalValuator`` uses the class centre, and its tiny
-  ``+0.0025`` tie-breaking term is omitted here).  The document says Greedy
+* Greedy: ``B / max(1, |home - centre|_1)`` over uncommitted tasks (the
+  original's ``SemiOptimalValuator`` uses the class centre, and its tiny
+  ``+0.0025`` tie-breaking term is omitted here).  The paper says Greedy
   "knows the true E(T_i)"; the distance to the centre underestimates that
   (``E|x + noise| >= |x|``, markedly so for classes near home), so
   ``greedy-expected`` uses the exact expectation over the respawn noise
@@ -68,13 +71,27 @@ from typing import Callable, Mapping
 
 import numpy as np
 
-from .simulator import (
-    FEATURES,
-    K_AUCTION,
-    K_GREEDY,
-    K_LEARN,
-    K_RANDOM,
-    K_SCORED,
+# Policy kinds, as the compiled engine encodes them (``Policy.kind``).
+K_RANDOM = 0
+K_LEARN = 1
+K_GREEDY = 2
+K_AUCTION = 3
+K_RANDOM_FREE = 4  # the unreliable collaborators' rule (not a method: an agent role)
+K_SCORED = 5
+
+#: Features of a task offered to a ``scored`` method, in the order of the
+#: engine's feature buffer rows.
+FEATURES = (
+    "bounty",  # current bounty B of the task
+    "T",  # agent's learned expected time to complete it
+    "P",  # agent's Simple success probability
+    "Pc",  # agent's Complex product over last completers (1 if none)
+    "R",  # agent's learned bounty rate for the class
+    "dist",  # Manhattan distance from the agent (at home) to the task
+    "committed",  # number of (other) agents committed to the task
+    "age",  # steps since the task appeared
+    "task",  # class index (bookkeeping, not meant as a GP terminal)
+    "centre_dist",  # Manhattan distance from home to the class centre
 )
 
 #: ``score(features) -> scores``: ``features`` maps each name of
@@ -95,7 +112,8 @@ _KINDS = {
 @dataclass(frozen=True)
 class MethodSpec:
     """A task-choice method: the engine flags plus, for ``kind="scored"``, the
-    scoring function.  ``epsilon``/``gamma`` as in the document's table."""
+    scoring function.  ``epsilon`` is the ·R variants' probability of a random
+    decision, ``gamma`` the ·P variants' drift of P towards 1."""
 
     name: str
     kind: str  # random | learn | greedy | auction | scored
@@ -109,7 +127,7 @@ class MethodSpec:
     abandon_remaining: bool = False
     scorer: ScoreFn | None = None
     #: Greedy's time estimate: "centre" = distance from home to the class
-    #: centre (SPEC, the original's SemiOptimalValuator); "expected" = the exact
+    #: centre (the original's SemiOptimalValuator); "expected" = the exact
     #: expected distance to the task given the respawn noise.
     greedy_time: str = "centre"
 
@@ -143,7 +161,7 @@ class MethodSpec:
 GAMMA_P = 0.001
 EPSILON_R = 0.1
 
-#: The document's methods (Table 1 order aside), by lower-case name.
+#: The paper's methods (Table 1 order aside), by lower-case name.
 METHODS: dict[str, MethodSpec] = {
     "random": MethodSpec("Random", "random"),
     "simple": MethodSpec("Simple", "learn"),
@@ -159,27 +177,31 @@ METHODS: dict[str, MethodSpec] = {
                                   greedy_time="expected"),
 }
 
-#: The methods of the document's tables (the default of ``bounty table``).
+#: The methods of the paper's tables (the default of ``bounty table``).
 TABLE_METHODS = ("random", "complexr", "simpler", "complexp", "simplep", "complex", "simple",
                  "auction", "exclusive", "greedy")
 #: Plus the abandonment variants.
 ALL_METHODS = TABLE_METHODS + ("greedy-expected", "simple-abandon", "complex-abandon",
                                 "simple-abandon-remaining", "complex-abandon-remaining")
 
-#: Hook for methods named ``prefix:rest`` (e.g. ``run:RUN_ID`` for evolved
-#: policies, to be added later): ``METHOD_RESOLVERS["run"] = fn`` where
-#: ``fn("RUN_ID") -> MethodSpec`` (typically :func:`scored` around the run's
-#: best tree).  Nothing is registered yet.
-METHOD_RESOLVERS: dict[str, Callable[[str], MethodSpec]] = {}
+#: Resolvers of methods named ``prefix:rest``, by prefix: ``fn(rest) -> MethodSpec``
+#: (typically :func:`scored` around an evolved tree), or the import path
+#: ``"package.module:function"`` of such a function, imported on first use.  ``run:RUN_ID``
+#: is the best policy of a bounty evolution run; it is named by path because the GP side
+#: builds on this module, which must not import it back.
+METHOD_RESOLVERS: dict[str, "Callable[[str], MethodSpec] | str"] = {
+    "run": "evoforage.problems.bounty.problem:run_method",
+}
 
 
-def _resolve_run(spec: str) -> MethodSpec:
-    from .problem import run_method  # the GP side; imported only when a run is named
+def _resolver(prefix: str) -> "Callable[[str], MethodSpec] | None":
+    fn = METHOD_RESOLVERS.get(prefix)
+    if isinstance(fn, str):
+        import importlib
 
-    return run_method(spec)
-
-
-METHOD_RESOLVERS["run"] = _resolve_run
+        module, _, attr = fn.partition(":")
+        fn = METHOD_RESOLVERS[prefix] = getattr(importlib.import_module(module), attr)
+    return fn
 
 
 class UnknownMethod(ValueError):
@@ -194,7 +216,7 @@ def get_method(name: str) -> MethodSpec:
     raw = name.strip()
     if ":" in raw:
         prefix, rest = raw.split(":", 1)
-        fn = METHOD_RESOLVERS.get(prefix.lower())
+        fn = _resolver(prefix.lower())
         if fn is None:
             raise UnknownMethod(f"unknown method {raw!r}: no resolver for '{prefix}:' methods")
         return fn(rest)
@@ -249,6 +271,7 @@ def complex_score(features: Mapping[str, np.ndarray]) -> np.ndarray:
 
 
 __all__ = [
-    "ALL_METHODS", "FEATURES", "METHODS", "METHOD_RESOLVERS", "MethodSpec", "ScoreFn",
+    "ALL_METHODS", "FEATURES", "K_AUCTION", "K_GREEDY", "K_LEARN", "K_RANDOM", "K_RANDOM_FREE",
+    "K_SCORED", "METHODS", "METHOD_RESOLVERS", "MethodSpec", "ScoreFn",
     "TABLE_METHODS", "UnknownMethod", "complex_score", "get_method", "scored", "simple_score",
 ]
