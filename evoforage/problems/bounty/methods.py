@@ -260,6 +260,21 @@ def scored(score: ScoreFn, *, name: str = "Scored", exclusive: bool = False,
     return MethodSpec(name, "scored", exclusive=exclusive, gamma=gamma, epsilon=epsilon, scorer=fn)
 
 
+def choice_index(scores: "np.ndarray | float", n: int) -> int:
+    """The index a scored agent commits to: the highest of ``n`` scores, the first on ties;
+    NaN never wins; a scalar score ties every task (the first is taken)."""
+    arr = np.asarray(scores, dtype=np.float64)
+    if arr.ndim == 0:
+        return 0
+    if arr.shape != (n,):
+        arr = np.broadcast_to(arr, (n,))
+    k = int(arr.argmax())
+    if arr[k] != arr[k]:  # NaN present: argmax stops at the first NaN
+        clean = np.where(np.isnan(arr), -np.inf, arr)
+        k = int(clean.argmax())
+    return k
+
+
 def simple_score(features: Mapping[str, np.ndarray]) -> np.ndarray:
     """Simple's rule as a scorer (``B P / T``): a reference for the hook."""
     return features["bounty"] * features["P"] / features["T"]
@@ -273,5 +288,5 @@ def complex_score(features: Mapping[str, np.ndarray]) -> np.ndarray:
 __all__ = [
     "ALL_METHODS", "FEATURES", "K_AUCTION", "K_GREEDY", "K_LEARN", "K_RANDOM", "K_RANDOM_FREE",
     "K_SCORED", "METHODS", "METHOD_RESOLVERS", "MethodSpec", "ScoreFn",
-    "TABLE_METHODS", "UnknownMethod", "complex_score", "get_method", "scored", "simple_score",
+    "TABLE_METHODS", "UnknownMethod", "choice_index", "complex_score", "get_method", "scored", "simple_score",
 ]

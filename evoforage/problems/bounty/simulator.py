@@ -36,7 +36,7 @@ import numpy as np
 from .config import BountyConfig, corner_ring
 from .layout import EngineState, build_state, expected_abs_table
 from .loop import run as _run
-from .methods import FEATURES, MethodSpec, get_method
+from .methods import FEATURES, MethodSpec, choice_index, get_method
 from .random_stream import rng_state
 
 
@@ -125,7 +125,7 @@ class _Engine:
             # who decides, one entry per task like every feature: per-agent policies use it
             views[n]["agent"] = np.full(n, lp["pending"][0], dtype=np.float64)
             sc = score(views[n])
-            k = _argmax(sc, n)
+            k = choice_index(sc, n)
             lp["choice"] = cand[k]
             status = call(*state)
 
@@ -179,20 +179,6 @@ def _entry_point(state: EngineState):
     sig = tuple(nb.typeof(x) for x in state)
     overload = _run.overloads.get(sig)
     return overload.entry_point if overload is not None else _run
-
-
-def _argmax(sc: Any, n: int) -> int:
-    """Index of the highest score (first on ties; NaN never wins)."""
-    arr = np.asarray(sc, dtype=np.float64)
-    if arr.ndim == 0:
-        return 0  # a constant score: every task ties, take the first
-    if arr.shape != (n,):
-        arr = np.broadcast_to(arr, (n,))
-    k = int(arr.argmax())
-    if arr[k] != arr[k]:  # NaN present: argmax stops at the first NaN
-        clean = np.where(np.isnan(arr), -np.inf, arr)
-        k = int(clean.argmax())
-    return k
 
 
 def simulate(cfg: BountyConfig, method: MethodSpec | str, seed: int = 0,
