@@ -1,4 +1,5 @@
-"""The document's experiments (SPEC section B) as :class:`BountyConfig`\\ s.
+"""The experiments of Wicke, Freelan and Luke, "Bounty Hunters and Multiagent Task
+Allocation" (AAMAS 2015), as :class:`BountyConfig`\\ s.
 
 * ``static`` — 4 agents homed in the 4 corners, 20 task classes.
 * ``dynamic-agents`` — agent 1 (index 0) is removed every 30 000 steps and
@@ -8,8 +9,9 @@
 * ``dynamic-tasks`` — the homes rotate by one corner every 25 000 steps, with
   a second rotation every 50 000 steps, i.e. the offset grows by 1 at odd
   multiples of 25 000 and by 2 (the opposite corner) at multiples of 50 000
-  (document).  The original code (``RotateBots``) instead rotated by 1 at
-  25 000 and by 2 at every later multiple of 25 000: ``rotation="original"``.
+  (the paper: ``rotation="document"``).  The original code (``RotateBots``)
+  instead rotated by 1 at 25 000 and by 2 at every later multiple of 25 000:
+  ``rotation="original"``.
   Agent i's home is ``corner_ring[(offset + i) % 4]``.
 * ``unreliable`` — 4 normal agents in the corners plus 2 agents ten times
   slower (they move on steps that are multiples of 10) homed at (0, 0) (the
@@ -71,7 +73,7 @@ def make_experiment(name: str, steps: int = 200_000, *, rotation: str = "documen
     """The configuration of experiment ``name`` (case-insensitive).
 
     ``original=True`` selects the original simulator's behaviour wherever it
-    differs from the document (rotation schedule, persistent traps).
+    differs from the paper (rotation schedule, persistent traps).
     ``overrides`` are passed on to :class:`BountyConfig`.
     """
     key = name.strip().lower() if isinstance(name, str) else ""

@@ -1,11 +1,14 @@
-"""Statistics over seeds, the document-style tables and the bounty plots.
+"""Statistics over seeds, the paper-style tables and the bounty plots.
+
+The tables and figures of Wicke, Freelan and Luke, "Bounty Hunters and Multiagent Task
+Allocation" (AAMAS 2015) (``DOCUMENT_TABLES``: its Tables 1–4).
 
 Per (method, experiment) over ``seeds`` runs:
 
 * ``mean_total_bounty`` — time average of the total bounty over the whole
   run, averaged over seeds;
 * ``last10_total_bounty`` — mean over the last 10 % of the steps, averaged
-  over seeds (the statistic the document's tables match);
+  over seeds (the statistic the paper's tables match);
 * ``final_total_bounty`` — the total bounty at the last step, averaged;
 * ``std`` — sample standard deviation (ddof = 1; 0 for one seed) across
   seeds of the per-seed last-10 % means.
@@ -15,7 +18,7 @@ better) with equivalence classes from pairwise two-sided Mann–Whitney U
 tests on the per-seed last-10 % means, Holm–Bonferroni corrected over all
 pairs of the experiment at family-wise α = 0.05.  An equivalence class is a
 maximal run of consecutive methods (in sorted order) no two of which differ
-significantly, as in the document's tables.
+significantly, as in the paper's tables.
 
 Seeds: seed ``k`` of a table is ``base_seed + k``; the same seed gives the
 same task layout under every method (common random numbers).
@@ -37,7 +40,7 @@ from .methods import TABLE_METHODS, MethodSpec, get_method
 ALPHA = 0.05
 TEST_NAME = "two-sided Mann-Whitney U, Holm-Bonferroni corrected, alpha=0.05"
 
-#: Document Tables 1–4 (last column "Mean", at time 200 000).
+#: The paper's Tables 1–4 (last column "Mean", at time 200 000).
 DOCUMENT_TABLES: dict[str, dict[str, float]] = {
     "static": {
         "Random": 6139.72, "ComplexR": 3739.18, "SimpleR": 3641.62, "ComplexP": 3476.67,
@@ -56,7 +59,7 @@ DOCUMENT_TABLES: dict[str, dict[str, float]] = {
     },
     "unreliable": {"Exclusive": 7652.40, "Auction": 7334.31, "ComplexP": 5625.17},
 }
-#: Methods of each document table (the default for ``bounty table``).
+#: Methods of each of the paper's tables (the default for ``bounty table``).
 DOCUMENT_METHODS: dict[str, tuple[str, ...]] = {
     "static": TABLE_METHODS,
     "dynamic-agents": TABLE_METHODS,
@@ -267,8 +270,8 @@ def table_rows(stats: Sequence[MethodStats]) -> dict[str, Any]:
 
 
 def format_table(stats: Sequence[MethodStats]) -> str:
-    """The document-style text table of one experiment (worst first, as in
-    the document)."""
+    """The paper-style text table of one experiment (worst first, as in
+    the paper)."""
     t = table_rows(stats)
     rows = list(reversed(t["rows"]))
     ncls = len(t["classes"])
@@ -330,7 +333,7 @@ def summarise_runs(method: str, experiment: str, *, steps: int, seeds: int, base
 
 
 def document_methods(experiments: Iterable[str]) -> list[str]:
-    """Union of the methods of the document's tables for these experiments."""
+    """Union of the methods of the paper's tables for these experiments."""
     out: list[str] = []
     for e in experiments:
         for m in DOCUMENT_METHODS.get(e, TABLE_METHODS):
