@@ -259,7 +259,8 @@ def expected_abs_table(sigma: float, reach: int) -> np.ndarray:
         return np.abs(a)
     kmax = int(np.ceil(9 * sigma)) + 1
     k = np.arange(-kmax, kmax + 1, dtype=np.float64)
-    cdf = np.array([0.5 * (1 + erf(x / (sigma * sqrt(2)))) for x in np.append(k - 0.5, k[-1] + 0.5)])
+    edges = np.append(k - 0.5, k[-1] + 0.5)
+    cdf = np.array([0.5 * (1 + erf(x / (sigma * sqrt(2)))) for x in edges])
     p = np.diff(cdf)
     p /= p.sum()
     return np.abs(a[:, None] + k[None, :]) @ p

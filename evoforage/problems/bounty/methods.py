@@ -288,5 +288,6 @@ def complex_score(features: Mapping[str, np.ndarray]) -> np.ndarray:
 __all__ = [
     "ALL_METHODS", "FEATURES", "K_AUCTION", "K_GREEDY", "K_LEARN", "K_RANDOM", "K_RANDOM_FREE",
     "K_SCORED", "METHODS", "METHOD_RESOLVERS", "MethodSpec", "ScoreFn",
-    "TABLE_METHODS", "UnknownMethod", "choice_index", "complex_score", "get_method", "scored", "simple_score",
+    "TABLE_METHODS", "UnknownMethod", "choice_index", "complex_score", "get_method", "scored",
+    "simple_score",
 ]
