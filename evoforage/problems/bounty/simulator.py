@@ -17,8 +17,9 @@ Allocation" (AAMAS 2015), as in the original MASON simulator:
 The modules, by concern: :mod:`.config` (the parameters), :mod:`.layout` (the state arrays
 and how a run's start is drawn), :mod:`.policies` (choice rules and learning),
 :mod:`.loop` (the compiled event loop and its turn structure), :mod:`.random_stream` (the
-run's generator), :mod:`.methods` (the methods by name), :mod:`.reference` (a plain-Python
-stepper with the same rules, the oracle of the compiled loop in the tests).
+run's generator), :mod:`.jit` (the numba decorators), :mod:`.methods` (the methods by name),
+:mod:`.reference` (a plain-Python stepper with the same rules, the oracle of the compiled loop
+in the tests).
 
 For the ``scored`` policy kind the compiled loop returns here whenever such an agent must
 decide, with the features of the tasks available to it in a buffer, and resumes with the
