@@ -108,3 +108,15 @@ def test_equivalence_classes():
     assert "Mann-Whitney" in lines[1]
     assert lines[4].split()[1] == "C"  # worst first, as in the document
     assert lines[4].split()[0] == "+"
+
+
+def test_too_few_seeds_to_separate_anything_is_said():
+    # 11 methods: 55 pairs, Holm's first threshold 0.05 / 55; 5 seeds allow p >= 2 / 252
+    assert stats.separable(5, 11) == (False, 7)
+    assert stats.separable(25, 11)[0] and stats.separable(4, 2) == (True, 4)
+    rng = np.random.default_rng(1)
+    few = [_ms(name, 1000 * (k + 1) + rng.normal(0, 1, 3)) for k, name in enumerate("ABC")]
+    text = stats.format_table(few)
+    assert "cannot separate any two of the 3 methods" in text and "at least 5 seeds" in text
+    many = [_ms(name, 1000 * (k + 1) + rng.normal(0, 1, 8)) for k, name in enumerate("ABC")]
+    assert "note:" not in stats.format_table(many)

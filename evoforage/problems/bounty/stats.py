@@ -255,6 +255,25 @@ def equivalence_classes(stats: Sequence[MethodStats], alpha: float = ALPHA
     return order, classes, pv
 
 
+def separable(seeds: int, methods: int, alpha: float = ALPHA) -> tuple[bool, int]:
+    """Whether the Holm-corrected pairwise tests can separate any two of ``methods`` methods
+    with ``seeds`` runs each, and the fewest seeds that can.
+
+    The two-sided Mann–Whitney U test of two samples of n can give no p-value below
+    2 / C(2n, n) (every run of one method below every run of the other); Holm's first
+    threshold over K = m (m - 1) / 2 pairs is alpha / K. Below that, every method lands in
+    one equivalence class whatever the data."""
+    import math
+
+    pairs = max(1, methods * (methods - 1) // 2)
+
+    def p_min(n):
+        return 2.0 / math.comb(2 * n, n)
+
+    needed = next(n for n in range(2, 1000) if p_min(n) <= alpha / pairs)
+    return seeds >= needed, needed
+
+
 def table_rows(stats: Sequence[MethodStats]) -> dict[str, Any]:
     order, classes, _pv = equivalence_classes(stats)
     exp = order[0].experiment if order else ""
@@ -265,8 +284,14 @@ def table_rows(stats: Sequence[MethodStats]) -> dict[str, Any]:
         row["classes"] = [k for k, c in enumerate(classes) if i in c]
         row["document_mean"] = doc.get(s.method)
         rows.append(row)
+    seeds = min((len(s.last10_runs) for s in order), default=0)
+    ok, needed = separable(seeds, len(order))
+    power = None if ok else (f"with {seeds} seeds per method the tests cannot separate any two "
+                             f"of the {len(order)} methods after the Holm correction (the "
+                             f"smallest p-value {seeds} seeds allow is above the corrected "
+                             f"threshold): use at least {needed} seeds")
     return {"experiment": exp, "test": TEST_NAME, "rows": rows,
-            "classes": [[order[i].method for i in c] for c in classes]}
+            "classes": [[order[i].method for i in c] for c in classes], "power": power}
 
 
 def format_table(stats: Sequence[MethodStats]) -> str:
@@ -287,6 +312,8 @@ def format_table(stats: Sequence[MethodStats]) -> str:
         doc = f"{r['document_mean']:9.2f}" if r["document_mean"] is not None else f"{'':>9}"
         lines.append(f"{marks:<{max(7, 2 * ncls)}} {r['method']:<16} {r['last10_total_bounty']:9.2f} "
                      f"{r['std']:7.2f} {r['mean_total_bounty']:9.2f} {r['final_total_bounty']:9.2f} {doc}")
+    if t["power"]:
+        lines.append(f"note: {t['power']}")
     return "\n".join(lines)
 
 
