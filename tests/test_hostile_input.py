@@ -51,6 +51,56 @@ CONFIG_CASES = {
 }
 
 
+TASK_CASES = {
+    "an infinite time step": ("physics: {dt: .inf}\n", "physics.dt: Input should be a finite"),
+    "a time step of 1e9 s": ("physics: {dt: 1.0e9}\n", "physics.dt"),
+    "infinite gravity": ("physics: {gravity: .inf}\n", "physics.gravity"),
+    "an infinite arena": ("arena_size: [.inf, 20]\n", "arena_size"),
+    "a 1e12 m arena": ("arena_size: [1.0e12, 20]\n", "between 1 and 1000 m"),
+    "an infinite resource": ("resource_types: {small: {side: .inf, mass: 1, robots_needed: 1,"
+                             " value: 1}}\n", "resource_types.small.side"),
+    "a 50 m robot": ("physics: {robot_radius: 50}\n", "physics.robot_radius"),
+    "5 000 resources": ("resources: {small: 5000}\n", "cannot be laid out"),
+    "100 000 robots": ("robots: 100000\n", "robots: Input should be less than or equal to 10000"),
+    "1e12 steps": ("steps: 1000000000000\n", "steps"),
+    "1e9 solver iterations": ("physics: {iterations: 1000000000}\n", "physics.iterations"),
+    "an empty task file": ("", "the task file is empty"),
+}
+
+
+@pytest.mark.parametrize("case", TASK_CASES, ids=list(TASK_CASES))
+def test_bad_task_file(case, tmp_path, capsys):
+    text, fragment = TASK_CASES[case]
+    task = tmp_path / "task.yaml"
+    task.write_text(text)
+    db = tmp_path / "r.db"
+    for argv in (["evolve", "3U", "--task", task, "--db", db, "--quiet"],
+                 ["simulate", "3U", "--task", task]):
+        code, err = run(argv, capsys)
+        assert code == 2 and fragment in err and "task.yaml" in err, err
+    assert not db.exists()
+
+
+def test_a_morphology_that_cannot_forage_is_refused(tmp_path, capsys):
+    none = tmp_path / "none.yaml"
+    none.write_text("sensors: []\n")
+    blind = tmp_path / "blind.yaml"
+    blind.write_text("sensors:\n  - {type: ultrasonic, bearing: 0}\n  - {type: target_area}\n")
+    code, err = run(["evolve", none, "--db", tmp_path / "r.db"], capsys)
+    assert code == 2 and "none.yaml:1: sensors" in err
+    code, err = run(["evolve", blind, "--db", tmp_path / "r.db"], capsys)
+    assert code == 2 and "no pickup sensor" in err
+    assert not (tmp_path / "r.db").exists()
+
+
+def test_names_are_case_insensitive_and_unknown_ones_list_the_shipped(capsys):
+    assert run(["simulate", "3u", "--task", "SMALL", "--steps", "5", "--json"], capsys)[0] == 0
+    code, err = run(["simulate", "3X"], capsys)
+    assert code == 2 and "the shipped ones are 1T, 1U, 3T, 3U" in err
+    code, err = run(["simulate", "3U", "--task", "huge"], capsys)
+    assert code == 2 and "the built-in tasks are small, medium, large" in err
+
+
 @pytest.mark.parametrize("case", CONFIG_CASES, ids=list(CONFIG_CASES))
 def test_bad_experiment_file(case, tmp_path, capsys):
     make, fragment = CONFIG_CASES[case]
@@ -71,7 +121,7 @@ FLAG_CASES = {
     "--db is a directory": (["evolve", "3U", "--preset", "smoke", "--db", "{tmp}"],
                             "is a directory"),
     "--db under a file": (["evolve", "3U", "--preset", "smoke", "--db", "{tmp}/f/x.db"],
-                          "cannot create its directory"),
+                          "is a file, not a directory"),
     "--db unwritable": (["evolve", "3U", "--preset", "smoke", "--db", "/proc/x.db"],
                         "/proc/x.db"),
     "--resume of a missing database": (["evolve", "--resume", "1", "--db", "{tmp}/none.db"],

@@ -129,6 +129,8 @@ class RunStore:
     def _open_for_writing(self) -> sqlite3.Connection:
         if self.path.is_dir():
             raise StoreError(f"--db {self.path} is a directory, not a database file")
+        if self.path.parent.exists() and not self.path.parent.is_dir():
+            raise StoreError(f"--db {self.path}: {self.path.parent} is a file, not a directory")
         try:
             if not self.path.parent.exists():
                 self.path.parent.mkdir(parents=True)

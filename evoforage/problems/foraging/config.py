@@ -4,6 +4,7 @@ morphologies (the sensors every robot carries). Both load from YAML with file:li
 
 from __future__ import annotations
 
+import math
 from functools import cached_property
 from pathlib import Path
 from typing import Literal
@@ -16,17 +17,19 @@ PACKAGE_ROOT = Path(__file__).resolve().parents[3]
 MORPHOLOGY_DIR = PACKAGE_ROOT / "morphologies"
 
 SIZES = ("small", "medium", "large")
+PACKING = 0.35  # the fraction of an area random sequential placement reliably fills
 
 
 class Strict(BaseModel):
-    model_config = ConfigDict(extra="forbid", frozen=True)
+    # every number finite: an infinite time step or arena is no world
+    model_config = ConfigDict(extra="forbid", frozen=True, allow_inf_nan=False)
 
 
 class ResourceType(Strict):
-    side: float = Field(gt=0)
-    mass: float = Field(gt=0)
-    robots_needed: int = Field(ge=1)
-    value: float = Field(ge=0)
+    side: float = Field(gt=0, le=10, description="m")
+    mass: float = Field(gt=0, le=10_000, description="kg")
+    robots_needed: int = Field(ge=1, le=100)
+    value: float = Field(ge=0, le=1e6)
 
 
 DEFAULT_RESOURCE_TYPES = {
@@ -37,23 +40,28 @@ DEFAULT_RESOURCE_TYPES = {
 
 
 class PhysicsConfig(Strict):
-    """Physical parameters. Defaults follow SPEC §A; ``resource_ground_friction`` is chosen
-    so that k robots (5 N each) move a resource needing k but k - 1 cannot (see README)."""
+    """Physical parameters. Defaults follow the foraging report (robots of radius 0.15 m and
+    0.7 kg, Khepera III-like) and its original simulator (a 0.1 s step, 6 solver iterations,
+    2.5 N per wheel falling to 0 between 0.2 and 0.5 m/s); ``resource_ground_friction`` is
+    chosen so that k robots move a resource needing k but k - 1 cannot (see README). Each
+    value has a physically sensible range; the limits are in the error message."""
 
-    dt: float = Field(0.1, gt=0, description="seconds per step (original: 0.1)")
-    iterations: int = Field(6, ge=1, description="solver iterations (the original: 6)")
-    robot_radius: float = Field(0.15, gt=0)
-    robot_mass: float = Field(0.7, gt=0)
+    dt: float = Field(0.1, gt=0, le=1, description="seconds per step (original: 0.1)")
+    iterations: int = Field(6, ge=1, le=100, description="solver iterations (the original: 6)")
+    robot_radius: float = Field(0.15, gt=0, le=2, description="m")
+    robot_mass: float = Field(0.7, gt=0, le=1000, description="kg")
     wheel_offset: float = Field(0.75, gt=0, le=1, description="fraction of the radius")
-    wheel_force: float = Field(2.5, gt=0, description="N per wheel")
-    max_wheel_speed: float = Field(0.5, gt=0, description="m/s, where wheel force reaches 0")
+    wheel_force: float = Field(2.5, gt=0, le=10_000, description="N per wheel")
+    max_wheel_speed: float = Field(0.5, gt=0, le=20,
+                                   description="m/s, where wheel force reaches 0")
     drive_range: tuple[float, float] = (-1.0, 1.0)
-    robot_friction: float = Field(0.7, ge=0)
+    robot_friction: float = Field(0.7, ge=0, le=10)
     robot_restitution: float = Field(1.0, ge=0, le=1)
-    resource_friction: float = Field(0.3, ge=0)
+    resource_friction: float = Field(0.3, ge=0, le=10)
     resource_restitution: float = Field(0.4, ge=0, le=1)
-    resource_ground_friction: float = Field(0.21, ge=0, description="mu against the ground")
-    gravity: float = Field(9.81, gt=0)
+    resource_ground_friction: float = Field(0.21, ge=0, le=10,
+                                            description="mu against the ground")
+    gravity: float = Field(9.81, gt=0, le=100, description="m/s², for ground friction")
 
     @field_validator("drive_range")
     @classmethod
@@ -65,16 +73,18 @@ class PhysicsConfig(Strict):
 
 
 class FitnessConfig(Strict):
-    """Credit rules. Defaults are the document's; the alternatives reproduce the original."""
+    """Credit rules. Defaults are the foraging report's; the alternatives reproduce its
+    original simulator."""
 
     time_scaled_value: bool = Field(False, description="value * (1 - 0.9 t / T)")
     bonus_rule: Literal["document", "original"] = "document"
-    bonus: float = Field(20.0, ge=0)
-    blame_growth: float = Field(1.5, gt=1.0)
-    blame_max_growths: int | None = Field(None, ge=1, description="original: 5; None: until found")
+    bonus: float = Field(20.0, ge=0, le=1e6)
+    blame_growth: float = Field(1.5, gt=1.0, le=100)
+    blame_max_growths: int | None = Field(None, ge=1, le=1000,
+                                          description="original: 5; None: until found")
     knockout_debits: Literal["participants", "collectors"] = Field(
         "participants", description="who loses a knocked-out resource's credit: those "
-        "responsible for knocking it out (SPEC), or those it credited when collected")
+        "responsible for knocking it out (the report), or those it credited when collected")
 
 
 class TaskConfig(Strict):
@@ -88,8 +98,8 @@ class TaskConfig(Strict):
         default_factory=lambda: {"small": 15, "medium": 0, "large": 0})
     resource_types: dict[Literal["small", "medium", "large"], ResourceType] = Field(
         default_factory=lambda: dict(DEFAULT_RESOURCE_TYPES))
-    steps: int = Field(10_000, ge=1)
-    robots: int = Field(20, ge=1)
+    steps: int = Field(10_000, ge=1, le=1_000_000)
+    robots: int = Field(20, ge=1, le=10_000)
     physics: PhysicsConfig = Field(default_factory=PhysicsConfig)
     fitness: FitnessConfig = Field(default_factory=FitnessConfig)
 
@@ -97,8 +107,8 @@ class TaskConfig(Strict):
     @classmethod
     def _counts(cls, v):
         for size, n in v.items():
-            if n < 0:
-                raise ValueError(f"count of {size} resources must be >= 0")
+            if not 0 <= n <= 10_000:
+                raise ValueError(f"count of {size} resources must be between 0 and 10000")
         if sum(v.values()) == 0:
             raise ValueError("a task needs at least one resource")
         return {s: v.get(s, 0) for s in SIZES}
@@ -110,9 +120,37 @@ class TaskConfig(Strict):
 
     @model_validator(mode="after")
     def _fits(self):
+        """The arena is sensible and the task can be laid out: random placement (each object
+        a bounding circle with 5 cm clearance, resources outside the target strip) reliably
+        fills at most about a third of the area it places into."""
         w, h = self.arena_size
-        if w <= 1 or h <= 1:
-            raise ValueError("arena_size must be larger than 1 m each way")
+        if not (1 < w <= 1000 and 1 < h <= 1000):
+            raise ValueError("arena_size must be between 1 and 1000 m each way")
+        strip = self.target_fraction * (h if self.target_side in ("bottom", "top") else w)
+        free_w, free_h = ((w, h - strip) if self.target_side in ("bottom", "top")
+                          else (w - strip, h))
+
+        def disc(radius):
+            return math.pi * (radius + 0.05) ** 2
+
+        need_res = 0.0
+        for size, n in self.resources.items():
+            if not n:
+                continue
+            r = self.resource_types[size].side / math.sqrt(2)
+            if 2 * r >= min(free_w, free_h):
+                raise ValueError(f"a {size} resource ({self.resource_types[size].side} m) does "
+                                 f"not fit in the arena outside the target area "
+                                 f"({free_w:g} x {free_h:g} m)")
+            need_res += n * disc(r)
+        need_all = need_res + self.robots * disc(self.physics.robot_radius)
+        if 2 * self.physics.robot_radius >= min(w, h):
+            raise ValueError("the robots do not fit in the arena")
+        if need_res > PACKING * free_w * free_h or need_all > PACKING * w * h:
+            raise ValueError(f"the task cannot be laid out: {sum(self.resources.values())} "
+                             f"resources and {self.robots} robots need {need_all:.0f} m² of "
+                             f"the arena's {w * h:.0f} m² (random placement fills at most "
+                             f"{PACKING:.0%})")
         return self
 
     @property
@@ -127,14 +165,24 @@ BUILTIN_TASKS = {
 }
 
 
+def _looks_like_a_file(spec) -> bool:
+    """A path (``dir/x``, ``x.yaml``) gets "cannot read file"; a bare name the list of names."""
+    return "/" in str(spec) or Path(str(spec)).suffix in (".yaml", ".yml")
+
+
 def load_task(spec: str, **overrides) -> TaskConfig:
-    """A built-in task by name (small, medium, large) or a task YAML file."""
-    if spec in BUILTIN_TASKS:
-        data = {"name": spec, "resources": BUILTIN_TASKS[spec]}
+    """A built-in task by name (small, medium, large; any case) or a task YAML file."""
+    if spec.lower() in BUILTIN_TASKS:
+        data = {"name": spec.lower(), "resources": BUILTIN_TASKS[spec.lower()]}
         loaded = None
     else:
+        if not Path(spec).exists() and not _looks_like_a_file(spec):
+            raise ConfigError(spec, None, "", f"no such task: the built-in tasks are "
+                              f"{', '.join(BUILTIN_TASKS)}, or give a task file")
         loaded = load_yaml(spec)
-        data = loaded.data if loaded.data is not None else {}
+        data = loaded.data
+        if data is None:
+            raise ConfigError(spec, 1, "", "the task file is empty")
         if not isinstance(data, dict):
             raise ConfigError(spec, 1, "", "a task file must be a mapping of fields")
         data = dict(data)
@@ -187,7 +235,7 @@ class Morphology(BaseModel):
 class _MorphologyFile(Strict):
     name: str | None = None
     description: str | None = None
-    sensors: list[dict]
+    sensors: list[dict] = Field(min_length=1)
 
 
 def _parse_morphology(loaded: LoadedYaml, default_name: str) -> Morphology:
@@ -219,10 +267,16 @@ def _parse_morphology(loaded: LoadedYaml, default_name: str) -> Morphology:
 
 
 def load_morphology(spec: str | Path) -> Morphology:
-    """A morphology YAML file, or the name of a shipped one (``3U`` → morphologies/3U.yaml)."""
+    """A morphology YAML file, or the name of a shipped one, any case (``3u`` →
+    morphologies/3U.yaml)."""
     path = Path(spec)
-    if not path.exists() and (MORPHOLOGY_DIR / f"{spec}.yaml").exists():
-        path = MORPHOLOGY_DIR / f"{spec}.yaml"
+    if not path.exists() and not _looks_like_a_file(spec):
+        shipped = {p.stem.lower(): p for p in MORPHOLOGY_DIR.glob("*.yaml")}
+        if str(spec).lower() not in shipped:
+            raise ConfigError(str(spec), None, "", f"no such morphology: the shipped ones are "
+                              f"{', '.join(sorted(p.stem for p in shipped.values()))}, or "
+                              "give a morphology file")
+        path = shipped[str(spec).lower()]
     return _parse_morphology(load_yaml(path), path.stem)
 
 

@@ -110,6 +110,9 @@ def resolve_experiment(experiment_file: str | None = None, *, morphology: str | 
         rel = Path(experiment_file).parent / file_data.morphology
         morph_spec = str(rel) if rel.exists() else file_data.morphology
     morph = load_morphology(morph_spec)
+    if not morph.has("pickup"):
+        raise ConfigError(morph.name, None, "sensors", "the morphology has no pickup sensor: "
+                          "its robots can collect nothing, so every fitness would be 0")
     task_spec = task or file_data.task or "small"
     if isinstance(task_spec, dict):
         task_cfg = validate(TaskConfig, task_spec, loaded, prefix=("task",))
