@@ -1,21 +1,28 @@
-"""The strongly typed primitive set of the foraging controllers (SPEC §A, document §3.2).
+"""The strongly typed primitive set of the foraging controllers.
 
-A tree maps one robot's sensor readings to a WheelDrive. The set is assembled from the
-morphology: one reading variable per sensor, and only the functions whose argument types the
-morphology can provide (a morphology with no typed sensor has no ObjectType, and so on).
-No arithmetic and no trigonometry, as the document found them to hurt evolution.
+The set of the honours report *Cooperation versus competition in multi-agent evolutionary
+systems* (section 3.2): a tree maps one robot's sensor readings to a WheelDrive. The set is
+assembled from the morphology: one reading variable per sensor, and only the functions whose
+argument types the morphology can provide (a morphology with no typed sensor has no
+ObjectType, and so on). No arithmetic and no trigonometry, as the report found them to hurt
+evolution.
 
 Run-time values: WheelDrive ``(left, right)``; a reading ``(value, distance, bearing, kind)``
-(see ``READING_COLUMNS``); Bearing radians in [0, 2 pi); ObjectType the kind code;
-Boolean ``bool``; the float types ``float``.
+(columns :data:`VALUE` .. :data:`KIND`); Bearing radians in [0, 2 pi); ObjectType the kind
+code (:data:`KIND_ROBOT` ..); Boolean ``bool``; the float types ``float``.
 
-Choices the document leaves open:
+Each primitive's formula is written once, here, as a plain function: the Python closures call
+it, and the numba tree interpreter (the opcode table at the end of this module, run by
+:mod:`evoforage.engine.interpreter`) and the controllers' vector code compile the same
+function, so the three agree to the bit.
+
+Choices the report leaves open:
 
 * ``GT(FloatVariable, GPFloat)``: the first argument must be variable, so two literals are
   never compared. ``GT(literal, x)`` is then ``IF`` with swapped branches of ``GT(x, literal)``.
-* ``ReadingToBearing`` exists because the document's §3.2.2 says a reading "can be converted
-  into a bearing"; ``original_bearing_literals`` adds the original's per-sensor bearing
-  literals and 0, pi/2, pi, 3 pi/2.
+* ``ReadingToBearing`` exists because the report's section 3.2.2 says a reading "can be
+  converted into a bearing"; ``original_bearing_literals`` adds the original simulator's
+  per-sensor bearing literals and 0, pi/2, pi, 3 pi/2.
 """
 
 from __future__ import annotations
@@ -23,8 +30,25 @@ from __future__ import annotations
 import math
 from typing import Callable
 
+import numba
+import numpy as np
+from deap import gp
+
+from evoforage.engine.interpreter import (
+    FIRST_PRIMITIVE_OP, TreeEncoder, TreeInterpreter, UnsupportedPrimitive, make_kernel,
+)
 from evoforage.engine.psets import TypedPrimitiveSet
-from evoforage.problems.foraging.geometry import KIND_RESOURCE, KIND_ROBOT, KIND_WALL
+
+#: kind codes of what a sensor sees (a reading's KIND column, the ObjectType literals)
+KIND_NONE = 0
+KIND_ROBOT = 1
+KIND_RESOURCE = 2
+KIND_WALL = 3
+KIND_NAMES = {KIND_NONE: "NONE", KIND_ROBOT: "ROBOT", KIND_RESOURCE: "RESOURCE", KIND_WALL: "WALL"}
+
+#: columns of a reading record: the value the controller sees, the raw measurement, the
+#: sensor's bearing relative to the robot's heading (radians), the detected object's kind
+VALUE, RAW, BEARING, KIND = 0, 1, 2, 3
 
 
 class WheelDrive: ...
@@ -46,43 +70,83 @@ GP_TYPES = {cls.__name__: cls for cls in (
 TWO_PI = 2.0 * math.pi
 
 
-def _clamp(x: float) -> float:
+def clamp(x: float) -> float:
+    """``x`` limited to [-1, 1] (NaN passes through)."""
     return -1.0 if x < -1.0 else (1.0 if x > 1.0 else x)
 
 
+def wrap_bearing(x: float) -> float:
+    """``x`` in [0, 2 pi): Python's ``x % (2 pi)``."""
+    return x % TWO_PI
+
+
 def wheel_drive_from_floats(a, b):
-    return (_clamp(a), _clamp(b))
+    return (clamp(a), clamp(b))
 
 
 def wheel_drive_from_bearing(bearing):
-    """Scalar twin of ``world.drive_towards_bearing`` (the document's Figure 5)."""
-    f, t = math.cos(bearing), math.sin(bearing)
+    """Wheel drives (left, right) that head for ``bearing`` (radians, 0 ahead, CCW positive).
+
+    The report's Figure 5: forward f = cos b, turn t = sin b, wheels (f - t, f + t) scaled
+    so the faster wheel runs at full drive. A target behind is driven at backwards (no
+    turning round): the rear is then the front, so the turn needed flips sign.
+    """
+    f = math.cos(bearing)
+    t = math.sin(bearing)
     if f < 0:
-        left, right = f + t, f - t
+        left = f + t
+        right = f - t
     else:
-        left, right = f - t, f + t
-    scale = max(abs(left), abs(right), 1e-12)
+        left = f - t
+        right = f + t
+    # max(abs(left), abs(right), 1e-12), spelt out so that numba's compilation of this
+    # function keeps Python's max's handling of NaN
+    scale = abs(left)
+    if abs(right) > scale:
+        scale = abs(right)
+    if 1e-12 > scale:
+        scale = 1e-12
     return (left / scale, right / scale)
 
 
+#: the formulas above compiled by numba, for kernels (same source, same results)
+clamp_jit = numba.njit(inline="always")(clamp)
+wrap_bearing_jit = numba.njit(inline="always")(wrap_bearing)
+wheel_drive_from_bearing_jit = numba.njit(inline="always")(wheel_drive_from_bearing)
+
+
+@numba.njit(cache=True)
+def _wheel_drives_into(bearing, out):
+    for i in range(bearing.shape[0]):
+        out[i, 0], out[i, 1] = wheel_drive_from_bearing_jit(bearing[i])
+
+
+def wheel_drives_from_bearings(bearing: np.ndarray) -> np.ndarray:
+    """:func:`wheel_drive_from_bearing` of every entry of a 1-d array: an array (n, 2)."""
+    bearing = np.ascontiguousarray(bearing, dtype=np.float64)
+    out = np.empty((bearing.shape[0], 2))
+    _wheel_drives_into(bearing, out)
+    return out
+
+
 def reading_to_float(r):
-    return r[0]
+    return r[VALUE]
 
 
 def reading_to_distance(r):
-    return r[1]
+    return r[RAW]
 
 
 def reading_to_bearing(r):
-    return r[2] % TWO_PI
+    return wrap_bearing(r[BEARING])
 
 
 def reading_present(r):
-    return r[0] != 0.0
+    return r[VALUE] != 0.0
 
 
 def reading_is_of_type(r, kind):
-    return r[3] == kind
+    return r[KIND] == kind
 
 
 def scale_wheel_drive(s, w):
@@ -176,4 +240,252 @@ def build_pset(gp_inputs, random_source: Callable[[], float] | None = None,
             pset.add_terminal(math.radians(deg), Bearing, f"B{deg}")
         for name, deg in (sensor_bearings or {}).items():
             pset.add_terminal(math.radians(deg) % TWO_PI, Bearing, f"B_{name}")
+    pset.interpreter = INTERPRETER
     return pset.finalize(max_depth)
+
+
+# ============================================================================ interpreter
+# The set's opcodes for the engine's tree interpreter (see evoforage.engine.interpreter for
+# the row layout and the generic opcodes: jumps, literals, input references, uniforms).
+#
+# A reading is always one of the inputs (readings have no literals, and no primitive makes
+# one except an IF_ choosing between readings), so it is held by reference, as its input
+# index. Common patterns are fused: ``ReadingToFloat(U0)`` is one op, ``GT(x, 0.5)`` and
+# ``ScaleWheelDrive(x0.5, w)`` take their literal as an operand, and an IF whose condition is
+# a Boolean input, ``ReadingPresent(U0)``, ``GT(...)`` or ``ReadingIsOfType(T0, RESOURCE)``
+# tests it in its jump. Columns 2-3 hold the literal operands f0, f1, except that the jumps
+# (OP_JF_*) keep their target in column 3.
+_op = iter(range(FIRST_PRIMITIVE_OP, FIRST_PRIMITIVE_OP + 64))
+OP_BOOL_INPUT = next(_op)   # push inputs[a, VALUE] != 0
+OP_V_FLOAT = next(_op)      # push inputs[a, VALUE]   (ReadingToFloat of input a)
+OP_V_DIST = next(_op)       # push inputs[a, RAW]     (ReadingToDistance)
+OP_V_BEAR = next(_op)       # push wrap_bearing(inputs[a, BEARING])
+OP_V_PRESENT = next(_op)    # push inputs[a, VALUE] != 0
+OP_V_ISTYPE = next(_op)     # kind on top -> inputs[a, KIND] == kind
+OP_V_ISTYPE_C = next(_op)   # push inputs[a, KIND] == f0
+OP_R_FLOAT = next(_op)      # the same on a reading reference at the top of the stack
+OP_R_DIST = next(_op)
+OP_R_BEAR = next(_op)
+OP_R_PRESENT = next(_op)
+OP_R_ISTYPE = next(_op)     # pop kind; reference -> inputs[ref, KIND] == kind
+OP_GT = next(_op)           # pop b; a -> a > b
+OP_GT_C = next(_op)         # a -> a > f0
+OP_WD_FLOATS = next(_op)    # pop b; a -> (clamp a, clamp b)
+OP_WD_BEARING = next(_op)   # b -> wheel_drive_from_bearing(b)
+OP_SCALE = next(_op)        # pop w; s -> s * w
+OP_SCALE_C = next(_op)      # w -> f0 * w
+OP_JF_VAR = next(_op)       # if inputs[a, VALUE] == 0 go to target
+OP_JF_GT = next(_op)        # pop y, pop x; if not x > y go to target
+OP_JF_GT_C = next(_op)      # pop x; if not x > f0 go to target
+OP_JF_ISTYPE_C = next(_op)  # if not inputs[a, KIND] == f0 go to target
+del _op
+
+OP_NAMES = {v: k[3:] for k, v in dict(globals()).items()
+            if k.startswith("OP_") and isinstance(v, int)}
+
+# primitive name -> (the function build_pset binds to it, opcode, arity)
+_PRIMITIVE_OPS = {
+    "WheelDriveFromFloats": (wheel_drive_from_floats, OP_WD_FLOATS, 2),
+    "WheelDriveFromBearing": (wheel_drive_from_bearing, OP_WD_BEARING, 1),
+    "ScaleWheelDrive": (scale_wheel_drive, OP_SCALE, 2),
+    "ReadingToFloat": (reading_to_float, OP_R_FLOAT, 1),
+    "ReadingToDistance": (reading_to_distance, OP_R_DIST, 1),
+    "ReadingToBearing": (reading_to_bearing, OP_R_BEAR, 1),
+    "ReadingPresent": (reading_present, OP_R_PRESENT, 1),
+    "ReadingIsOfType": (reading_is_of_type, OP_R_ISTYPE, 2),
+    "GT": (greater_than, OP_GT, 2),
+}
+_FUSED_INPUT = {OP_R_FLOAT: OP_V_FLOAT, OP_R_DIST: OP_V_DIST, OP_R_BEAR: OP_V_BEAR,
+                OP_R_PRESENT: OP_V_PRESENT}
+
+
+class ForagingEncoder(TreeEncoder):
+    """Encodes a tree of :func:`build_pset`'s set (a WheelDrive, two floats per value)."""
+
+    value_width = 2
+    root_type = WheelDrive
+    if_function = staticmethod(if_then_else)
+    reference_types = (ProximityReading,)
+    uniform_terminals = {"RandomBearing": (Bearing, TWO_PI)}
+    op_names = {op: name for op, name in OP_NAMES.items() if op >= FIRST_PRIMITIVE_OP}
+    jump_ops = frozenset({OP_JF_VAR, OP_JF_GT, OP_JF_GT_C, OP_JF_ISTYPE_C})
+
+    def literal(self, value, ret, name):
+        if issubclass(ret, ProximityReading):
+            raise UnsupportedPrimitive(f"reading literal {name!r} is not supported")
+        if issubclass(ret, WheelDrive):
+            if not (isinstance(value, tuple) and len(value) == 2):
+                raise UnsupportedPrimitive(f"WheelDrive literal {name!r} = {value!r} is not a pair")
+        elif isinstance(value, tuple):
+            raise UnsupportedPrimitive(f"literal {name!r} = {value!r} is not a plain number")
+        return super().literal(value, ret, name)
+
+    def reading(self, sub):
+        """Input index if ``sub`` is a reading input, else None."""
+        return self.input_index(sub, ProximityReading)
+
+    def known(self, node) -> int:
+        """The opcode of a (non-IF) primitive, checking it is this module's function."""
+        entry = _PRIMITIVE_OPS.get(node.name)
+        if entry is None or self.context.get(node.name) is not entry[0] or node.arity != entry[2]:
+            raise UnsupportedPrimitive(f"primitive {node.name!r} is not known to the interpreter")
+        return entry[1]
+
+    def scalar_input(self, node, k):
+        if node.ret is not Boolean:
+            super().scalar_input(node, k)
+        self.emit(OP_BOOL_INPUT, k, push=1)
+
+    def condition_jump(self, cond):
+        node, children = cond
+        k = self.input_index(cond, Boolean)
+        if k is not None:
+            return self.emit(OP_JF_VAR, k, target=-1)
+        if isinstance(node, gp.Primitive) and not self.is_if(node):
+            op = self.known(node)
+            if op == OP_R_PRESENT:
+                k = self.reading(children[0])
+                if k is not None:
+                    return self.emit(OP_JF_VAR, k, target=-1)
+            elif op == OP_R_ISTYPE:
+                k = self.reading(children[0])
+                lit = self.literal_of(children[1])
+                if k is not None and lit is not None:
+                    return self.emit(OP_JF_ISTYPE_C, k, lit, target=-1)
+            elif op == OP_GT:
+                self.visit(children[0])
+                lit = self.literal_of(children[1])
+                if lit is not None:
+                    return self.emit(OP_JF_GT_C, 0, lit, push=-1, target=-1)
+                self.visit(children[1])
+                return self.emit(OP_JF_GT, push=-2, target=-1)
+        return super().condition_jump(cond)
+
+    def primitive(self, node, children):
+        op = self.known(node)
+        if op in _FUSED_INPUT:
+            (child,) = children
+            k = self.reading(child)
+            if k is not None:
+                self.emit(_FUSED_INPUT[op], k, push=1)
+            else:
+                self.visit(child)
+                self.emit(op)
+        elif op == OP_R_ISTYPE:
+            reading, kind = children
+            k = self.reading(reading)
+            lit = self.literal_of(kind)
+            if k is not None and lit is not None:
+                self.emit(OP_V_ISTYPE_C, k, lit, push=1)
+            elif k is not None:
+                self.visit(kind)
+                self.emit(OP_V_ISTYPE, k)
+            else:
+                self.visit(reading)
+                self.visit(kind)
+                self.emit(OP_R_ISTYPE, push=-1)
+        elif op == OP_GT:
+            x, y = children
+            self.visit(x)
+            lit = self.literal_of(y)
+            if lit is not None:
+                self.emit(OP_GT_C, 0, lit)
+            else:
+                self.visit(y)
+                self.emit(OP_GT, push=-1)
+        elif op == OP_SCALE:
+            s, w = children
+            lit = self.literal_of(s)
+            if lit is not None:
+                self.visit(w)
+                self.emit(OP_SCALE_C, 0, lit)
+            else:
+                self.visit(s)
+                self.visit(w)
+                self.emit(OP_SCALE, push=-1)
+        elif op == OP_WD_FLOATS:
+            self.visit(children[0])
+            self.visit(children[1])
+            self.emit(op, push=-1)
+        else:  # OP_WD_BEARING
+            self.visit(children[0])
+            self.emit(op)
+
+
+@numba.njit(inline="always")
+def _apply_op(op, a, j, prog, code, sp, inputs, i):
+    """The kernel's operations: the formulas above, on the stack ``prog[.., 0:2]``."""
+    if op == OP_JF_VAR:
+        return sp, inputs[i, a, VALUE] == 0.0
+    if op == OP_BOOL_INPUT:
+        prog[sp, 0] = 1.0 if inputs[i, a, VALUE] != 0.0 else 0.0
+        return sp + 1, False
+    if op == OP_V_FLOAT:
+        prog[sp, 0] = inputs[i, a, VALUE]
+        return sp + 1, False
+    if op == OP_V_DIST:
+        prog[sp, 0] = inputs[i, a, RAW]
+        return sp + 1, False
+    if op == OP_V_BEAR:
+        prog[sp, 0] = wrap_bearing_jit(inputs[i, a, BEARING])
+        return sp + 1, False
+    if op == OP_V_PRESENT:
+        prog[sp, 0] = 1.0 if inputs[i, a, VALUE] != 0.0 else 0.0
+        return sp + 1, False
+    if op == OP_JF_GT_C:
+        return sp - 1, not prog[sp - 1, 0] > prog[j, 2]
+    if op == OP_JF_GT:
+        return sp - 2, not prog[sp - 2, 0] > prog[sp - 1, 0]
+    if op == OP_JF_ISTYPE_C:
+        return sp, not inputs[i, a, KIND] == prog[j, 2]
+    if op == OP_GT_C:
+        prog[sp - 1, 0] = 1.0 if prog[sp - 1, 0] > prog[j, 2] else 0.0
+        return sp, False
+    if op == OP_GT:
+        prog[sp - 2, 0] = 1.0 if prog[sp - 2, 0] > prog[sp - 1, 0] else 0.0
+        return sp - 1, False
+    if op == OP_V_ISTYPE_C:
+        prog[sp, 0] = 1.0 if inputs[i, a, KIND] == prog[j, 2] else 0.0
+        return sp + 1, False
+    if op == OP_V_ISTYPE:
+        prog[sp - 1, 0] = 1.0 if inputs[i, a, KIND] == prog[sp - 1, 0] else 0.0
+        return sp, False
+    if op == OP_R_ISTYPE:
+        k = int(prog[sp - 2, 0])
+        prog[sp - 2, 0] = 1.0 if inputs[i, k, KIND] == prog[sp - 1, 0] else 0.0
+        return sp - 1, False
+    if op == OP_R_FLOAT:
+        prog[sp - 1, 0] = inputs[i, int(prog[sp - 1, 0]), VALUE]
+        return sp, False
+    if op == OP_R_DIST:
+        prog[sp - 1, 0] = inputs[i, int(prog[sp - 1, 0]), RAW]
+        return sp, False
+    if op == OP_R_BEAR:
+        prog[sp - 1, 0] = wrap_bearing_jit(inputs[i, int(prog[sp - 1, 0]), BEARING])
+        return sp, False
+    if op == OP_R_PRESENT:
+        prog[sp - 1, 0] = 1.0 if inputs[i, int(prog[sp - 1, 0]), VALUE] != 0.0 else 0.0
+        return sp, False
+    if op == OP_WD_FLOATS:
+        prog[sp - 2, 0] = clamp_jit(prog[sp - 2, 0])
+        prog[sp - 2, 1] = clamp_jit(prog[sp - 1, 0])
+        return sp - 1, False
+    if op == OP_WD_BEARING:
+        prog[sp - 1, 0], prog[sp - 1, 1] = wheel_drive_from_bearing_jit(prog[sp - 1, 0])
+        return sp, False
+    if op == OP_SCALE_C:
+        c = prog[j, 2]
+        prog[sp - 1, 0] = c * prog[sp - 1, 0]
+        prog[sp - 1, 1] = c * prog[sp - 1, 1]
+        return sp, False
+    if op == OP_SCALE:
+        c = prog[sp - 2, 0]
+        prog[sp - 2, 0] = c * prog[sp - 1, 0]
+        prog[sp - 2, 1] = c * prog[sp - 1, 1]
+        return sp - 1, False
+    raise ValueError("bad opcode")
+
+
+#: the foraging set's interpreter (:func:`build_pset` sets it as ``pset.interpreter``)
+INTERPRETER = TreeInterpreter(
+    ForagingEncoder, make_kernel("foraging", _apply_op, ForagingEncoder.value_width, 4))

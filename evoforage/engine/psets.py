@@ -42,6 +42,9 @@ class TypedPrimitiveSet:
         self.dynamic_terminals: dict[str, Callable[[], Any]] = {}
         self.can_build: dict[type, list[bool]] = {}
         self.max_depth: int | None = None
+        #: the set's numba interpreter (:class:`evoforage.engine.interpreter.TreeInterpreter`),
+        #: or None: its trees then run as Python closures only
+        self.interpreter = None
 
     # -- building
     def add_primitive(self, func: Callable, arg_types: list[type], ret_type: type, name: str):

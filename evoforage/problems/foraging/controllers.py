@@ -4,6 +4,12 @@ A controller has ``reset(world, rng)`` at the start of an episode and
 ``act(inputs, controlled) -> drives``, where ``inputs`` is ``(robots, gp_inputs, 4)`` (see
 ``READING_COLUMNS``), ``controlled`` marks the robots not carrying a resource, and ``drives``
 is ``(robots, 2)``. Rows of robots that are not controlled are ignored by the world.
+
+A controller may also have ``compiled_kernel()``, called after ``reset``: a
+:class:`~evoforage.problems.foraging.compiled_episode.CompiledControl` (an njit step
+function doing what ``act`` does, and its state), or None when it has none for this episode.
+The world then runs the episode in one compiled loop; :class:`TreeTeamController` is the
+example.
 """
 
 from __future__ import annotations
@@ -12,12 +18,10 @@ import math
 
 import numpy as np
 
+from evoforage.engine.interpreter import UniformStream, UnsupportedPrimitive, link_programs
 from evoforage.engine.trees import compile_tree, parse_tree
-from evoforage.problems.foraging.fast_trees import (
-    UniformStream, UnsupportedPrimitive, encode_tree, evaluate_step, link_programs,
-)
-from evoforage.problems.foraging.world import drive_towards_bearing
-from primitives.foraging import RandomSource, build_pset
+from evoforage.problems.foraging.compiled_episode import CompiledControl
+from primitives.foraging import RandomSource, build_pset, wheel_drives_from_bearings
 
 
 class RandomController:
@@ -71,7 +75,7 @@ class HeuristicController:
         bearing = heading - w.robot_angle
         # heading-first: a pickup sensor is at the front, so turn round rather than reverse
         bearing = (bearing + math.pi) % (2 * math.pi) - math.pi
-        drives = drive_towards_bearing(bearing)
+        drives = wheel_drives_from_bearings(bearing)
         turn = np.abs(bearing) > math.pi / 2
         drives[turn] = np.where(bearing[turn, None] > 0, [[-1.0, 1.0]], [[1.0, -1.0]])
         # just delivered: back away for a moment instead of nudging the load back out
@@ -88,8 +92,9 @@ class TreeTeamController:
     """One GP tree per robot (heterogeneous) or one for all (homogeneous).
 
     Trees are given as strings and parsed against the morphology's primitive set. By default
-    all robots' trees run in one numba call per step (:mod:`fast_trees`), which gives the
-    same drives and draws the same RandomBearing values as the Python closures; ``fast=False``
+    all robots' trees run in one numba call per step (the primitive set's interpreter, see
+    :mod:`evoforage.engine.interpreter`), which gives the same drives and draws the same
+    RandomBearing values as the Python closures; ``fast=False``
     (or a tree with a primitive the interpreter does not know, e.g. from a third-party sensor)
     uses the closures. Encoded and compiled trees are cached per tree string, so a worker
     compiles each distinct tree once.
@@ -103,7 +108,8 @@ class TreeTeamController:
         self.pset = build_pset(morphology.gp_inputs, self.random_source, max_depth=max_depth,
                                **(pset_options or {}))
         self.kinds = [inp.gp_type for inp in morphology.gp_inputs]
-        self.fast = fast
+        self.interpreter = self.pset.interpreter
+        self.fast = fast and self.interpreter is not None
         self._parsed: dict[str, object] = {}
         self._encoded: dict[str, object] = {}
         self._compiled: dict[str, object] = {}
@@ -120,6 +126,9 @@ class TreeTeamController:
     def parsed(self, text: str):
         return self._cached(self._parsed, text, lambda t: parse_tree(t, self.pset))
 
+    def _encode(self, text: str):
+        return self.interpreter.encode_tree(self.parsed(text), self.pset)
+
     def compiled(self, text: str):
         return self._cached(self._compiled, text, lambda t: compile_tree(self.parsed(t), self.pset))
 
@@ -128,8 +137,7 @@ class TreeTeamController:
         self.programs = None
         if self.fast and self.tree_strings:
             try:
-                encoded = [self._cached(self._encoded, t, lambda t: encode_tree(self.parsed(t), self.pset))
-                           for t in self.tree_strings]
+                encoded = [self._cached(self._encoded, t, self._encode) for t in self.tree_strings]
                 self.programs = link_programs(encoded, len(self.kinds))
             except UnsupportedPrimitive:
                 self.programs = None
@@ -151,19 +159,21 @@ class TreeTeamController:
                                         else self.functions)
             self.boolean = [k == "Boolean" for k in self.kinds]
 
-    def compiled_control(self):
-        """What the compiled episode loop needs to run these trees, or None for closures:
-        (packed programs, robot_program, random stream, drives out, uniforms per step)."""
+    def compiled_kernel(self) -> CompiledControl | None:
+        """The trees' interpreter as the compiled loop's controller kernel, or None when
+        they run as closures."""
         if self.programs is None:
             return None
         need = self.drives.shape[0] * self.programs.max_random if self.programs.total_random else 0
-        return self.programs.packed, self.robot_program, self.stream, self.drives, need
+        return CompiledControl(self.interpreter.step_kernel,
+                               (self.programs.packed, self.robot_program), self.drives,
+                               self.stream, need)
 
     def act(self, inputs, controlled):
         drives = self.drives
         if self.programs is not None:
-            return evaluate_step(self.programs, self.robot_program, inputs, controlled,
-                                 self.stream, drives)
+            return self.interpreter.evaluate_step(self.programs, self.robot_program, inputs,
+                                                  controlled, self.stream, drives)
         boolean = self.boolean
         rows = inputs.tolist()
         for i in np.flatnonzero(controlled):

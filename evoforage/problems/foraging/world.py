@@ -10,8 +10,14 @@ pymunk way, with joints to a body that does not move:
   (2 x 2.5 N), so a robot is a force-limited velocity servo: it reaches the commanded speed
   when free, pushes with at most 5 N when blocked, and resists sideways sliding.
 
-From these two rules the table of SPEC §A follows: a resource needing k robots is heavier than
-k - 1 robots can push, and lighter than k can (tested in ``tests/test_physics.py``).
+From these two rules the resource table of the honours report *Cooperation versus competition
+in multi-agent evolutionary systems* follows: a resource needing k robots is heavier than
+k - 1 robots can push, and lighter than k can (tested in ``tests/world/test_physics.py``).
+
+An episode runs in one compiled loop (:mod:`.compiled_episode`) when the controller offers a
+compiled kernel (``compiled_kernel()``) and every sensor has compiled mounts, else through
+:meth:`ForagingWorld.step`; the episode is the same either way. A fallback to the Python loop
+is logged once per reason (logger ``evoforage.problems.foraging.world``, level INFO).
 
 Usage::
 
@@ -22,8 +28,10 @@ Usage::
 
 from __future__ import annotations
 
+import logging
 import math
 from dataclasses import dataclass, field
+from typing import NamedTuple
 
 import numpy as np
 import pymunk
@@ -78,21 +86,35 @@ class EpisodeResult:
                 "events": self.events}
 
 
-def drive_towards_bearing(bearing: np.ndarray) -> np.ndarray:
-    """Wheel drives (left, right) that head for ``bearing`` (radians, 0 ahead, CCW positive).
+class WorldArrays(NamedTuple):
+    """The arrays of the episode in progress, for compiled loops: views the world itself reads
+    and writes (no copies), rebuilt by every :meth:`ForagingWorld.reset`. N robots, M
+    resources, K GP inputs; bodies are ordered robots, control bodies, resources, then the
+    static body (B rows)."""
 
-    Targets in front are driven at forwards, targets behind backwards (no turning round),
-    as the document's Figure 5: forward f = cos b, turn t = sin b, wheels (f - t, f + t)
-    scaled so the faster wheel runs at full drive.
-    """
-    b = np.asarray(bearing, dtype=np.float64)
-    f, t = np.cos(b), np.sin(b)
-    behind = f < 0
-    # driving backwards: the rear is the front, so the turn needed flips sign
-    left = np.where(behind, f + t, f - t)
-    right = np.where(behind, f - t, f + t)
-    scale = np.maximum(np.maximum(np.abs(left), np.abs(right)), 1e-12)
-    return np.stack([left / scale, right / scale], axis=-1)
+    body_state: np.ndarray       # float64 (B, 6): angle, x, y, vx, vy, omega, read back after a step
+    body_velocities: np.ndarray  # float64 (B, 3): vx, vy, omega, written to the bodies before a step
+    box_half: np.ndarray         # float64 (M,): half the side of each resource
+    box_corners: np.ndarray      # float64 (M, 4, 2): resource corners, kept up to date
+    attached_to: np.ndarray      # int64 (N,): resource a robot carries, or -1
+    n_attached: np.ndarray       # int64 (M,): robots attached to each resource
+    robots_needed: np.ndarray    # int64 (M,): robots each resource needs
+    collected_mask: np.ndarray   # bool (M,): resources inside the target area
+    inside: np.ndarray           # bool (M,): scratch of resources_inside
+    contact_pairs: np.ndarray    # int64 (N * M, 2): scratch of pickup_contacts
+    inputs: np.ndarray           # float64 (N, K, 4): the GP inputs (see READING_COLUMNS)
+    pickup_rect: np.ndarray | None  # float64 (4, 2) robot-frame rectangle that attaches, or None
+
+
+_log = logging.getLogger(__name__)
+_noted: set[str] = set()
+
+
+def python_loop_note(reason: str) -> None:
+    """Log, once per reason per process, that episodes step through Python and why."""
+    if reason not in _noted:
+        _noted.add(reason)
+        _log.info("episodes step through the Python loop: %s", reason)
 
 
 @njit(cache=True)
@@ -152,7 +174,6 @@ class ForagingWorld:
         self.values = np.array([rt.value for rt in self.resource_types])
         self.gp_inputs = morphology.gp_inputs
         self.n_inputs = len(self.gp_inputs)
-        self.pickup = self.morphology.has("pickup")
         w, h = task.arena_size
         side = task.target_side
         self.target_axis = 1 if side in ("bottom", "top") else 0
@@ -165,13 +186,14 @@ class ForagingWorld:
                                  "left": math.pi, "right": 0.0}[side]
         self.space: pymunk.Space | None = None
         self.body_io: BodyIO | None = None
-        self.pickup_rect = (next(pl for pl in morphology.plugins if pl.type_name == "pickup")
-                            .rectangle(self.params.robot_radius) if self.pickup else None)
+        # the rectangle a robot attaches resources with, if a sensor gives one (pickup)
+        rects = [r for r in (pl.attach_rectangle(self.params.robot_radius)
+                             for pl in morphology.plugins) if r is not None]
+        if len(rects) > 1:
+            raise ValueError("at most one sensor of a morphology may attach resources")
+        self.pickup_rect = rects[0] if rects else None
         self._pairs = np.zeros((self.n_robots * self.n_resources, 2), dtype=np.int64)
-        # the mounts as kernel parameters for the compiled loop (False: a plugin has none)
-        from evoforage.problems.foraging.compiled_episode import compiled_sensing
-
-        self._compiled_sensing = compiled_sensing(self) or False
+        self.turn_scale = 1.0 / (2 * self.params.wheel_offset * self.params.robot_radius)
 
     # ------------------------------------------------------------------ building
     @staticmethod
@@ -282,7 +304,6 @@ class ForagingWorld:
             self.body_io = BodyIO(space)
         self._records = self.body_io.state
         self._velocities = self.body_io.velocities
-        self._turn_scale = 1.0 / (2 * p.wheel_offset * p.robot_radius)
         self.robot_angle = self._records[:n, 0]
         self.robot_pos = self._records[:n, 1:3]
         self.box_angle = self._records[2 * n:2 * n + m, 0]
@@ -299,6 +320,10 @@ class ForagingWorld:
         self.state = WorldState(self.robot_pos, self.robot_angle, self.params.robot_radius,
                                 self.box_corners, self.box_half, self.task.arena_size,
                                 self.target_line, self.target_axis, self.target_below)
+        self.arrays = WorldArrays(
+            self._records, self._velocities, self.box_half, self.box_corners, self.attached_to,
+            self.n_attached, self.robots_needed, self.collected_mask, self._inside, self._pairs,
+            self.inputs, self.pickup_rect)
         self._read_state()
 
     # ------------------------------------------------------------------ state
@@ -328,16 +353,17 @@ class ForagingWorld:
         p = self.params
         vel = self._velocities
         actuate(np.asarray(drives, dtype=np.float64), self._records, self.attached_to,
-                p.drive_range[0], p.drive_range[1], p.max_wheel_speed, self._turn_scale,
+                p.drive_range[0], p.drive_range[1], p.max_wheel_speed, self.turn_scale,
                 self.target_direction, vel)
         self.body_io.push()
         self.space.step(p.dt)
         self.step_count += 1
         self._read_state()
-        self._after_step()
+        self.end_step()
 
-    def _after_step(self) -> None:
-        """The end of a step: weld pickups, then credit collections and knock-outs."""
+    def end_step(self) -> None:
+        """The end of a step, after the physics: weld pickups, then credit collections and
+        knock-outs (a compiled loop calls it after the steps where one of them happens)."""
         if self.pickup_rect is not None:
             w, h = self.task.arena_size
             count = pickup_contacts(self.robot_pos, self.robot_angle, self.pickup_rect,
@@ -413,20 +439,22 @@ class ForagingWorld:
                     on_step=None, compiled: bool = True) -> EpisodeResult:
         """Reset with ``seed``, run ``controller`` until done, and score the episode.
 
-        Tree controllers on built-in sensors run in one compiled loop
-        (:mod:`.compiled_episode`) unless ``on_step`` is given or ``compiled`` is False;
-        the episode is the same either way.
+        A controller whose ``compiled_kernel()`` gives a kernel runs in one compiled loop
+        (:mod:`.compiled_episode`) when every sensor has compiled mounts, unless ``on_step``
+        is given or ``compiled`` is False; other episodes step through :meth:`step`. The
+        episode is the same either way.
         """
         self.reset(seed)
         limit = self.task.steps if steps is None else min(steps, self.task.steps)
         controller.reset(self, np.random.default_rng([self.seed, 1]))
-        control = getattr(controller, "compiled_control", None)
-        control = control() if control and compiled and on_step is None else None
-        if control is not None and self._compiled_sensing:
-            from evoforage.problems.foraging.compiled_episode import run_compiled
-
-            run_compiled(self, control, limit)
-            return self.result()
+        if compiled and on_step is None:
+            offer = getattr(controller, "compiled_kernel", None)
+            control = offer() if offer is not None else None
+            if control is None:
+                python_loop_note(f"controller {type(controller).__name__} has no compiled kernel"
+                                 + ("" if offer is None else " for these trees"))
+            elif control.run(self, limit):
+                return self.result()
         while not self.done and self.step_count < limit:
             self.step(controller.act(self.sense(), self.controlled))
             if on_step is not None:

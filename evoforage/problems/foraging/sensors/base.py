@@ -11,14 +11,16 @@ A sensor plugin is a class with three things:
   with the name of its GP type (``ProximityReading``, ``TypedProximityReading``, ``Boolean``).
 
 A plugin whose readings one of the built-in kernels computes (a cone, a target-area disc)
-also says so in ``compiled_mounts()``; when every sensor of a morphology does, an episode of
-tree controllers runs in one compiled loop (``compiled_episode``) instead of calling
-``measure`` from Python every step. Third-party plugins need not: their episodes step
-through Python, with the same results.
+also says so in ``compiled_mounts()``, as groups of :class:`ConeMounts` or
+:class:`TargetMounts` (the group's type names the kernel); when every sensor of a morphology
+does, an episode of a controller with a compiled kernel runs in one compiled loop
+(``compiled_episode``) instead of calling ``measure`` from Python every step. Third-party
+plugins need not: their episodes step through Python, with the same results.
 
 A morphology holds one plugin instance per sensor kind, built from all mounts of that kind,
 so a kernel runs once per kind per step, not once per mount. A plugin may also implement
-``install(world)`` to add physics of its own (the pickup sensor does).
+``install(world)`` to add physics of its own, and ``attach_rectangle(robot_radius)`` to
+make robots attach the free resources that rectangle touches (the pickup sensor does).
 
 Third-party plugins register under the ``evoforage.sensors`` entry-point group::
 
@@ -146,6 +148,12 @@ class Sensor:
 
     def install(self, world: "ForagingWorld") -> None:
         """Add physics of the sensor's own to a freshly built world (optional)."""
+
+    def attach_rectangle(self, robot_radius: float) -> np.ndarray | None:
+        """Corners (4, 2), in the robot's frame (x ahead), of the rectangle with which a robot
+        attaches the free resources it touches, or None (the default: this sensor attaches
+        nothing). At most one sensor of a morphology may give one."""
+        return None
 
     def every_robot(self, n: int) -> np.ndarray:
         """An all-True mask of ``n`` robots (kernels take which robots to measure), kept."""

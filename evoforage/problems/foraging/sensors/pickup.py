@@ -3,7 +3,7 @@
 It gives the controller no input. When it overlaps a free resource (not collected, and with
 fewer robots attached than the resource needs) after a physics step, the resource is welded
 to the robot and a heuristic drives the robot towards the target area until the resource is
-completely inside; the controller tree is not evaluated meanwhile (see ``ForagingWorld``).
+completely inside; the controller is not run meanwhile (see ``ForagingWorld``).
 
 The rectangle is not a pymunk shape: the world tests it against the resources' corners
 after each step (:func:`~evoforage.problems.foraging.geometry.pickup_contacts`), exactly as
@@ -44,7 +44,7 @@ class PickupSensor(Sensor):
     def compiled_mounts(self):
         return []  # nothing to measure
 
-    def rectangle(self, robot_radius: float) -> np.ndarray:
+    def attach_rectangle(self, robot_radius: float) -> np.ndarray:
         """Corners (4, 2) in the robot's frame, x ahead: from just inside the rim (2 cm) to
         ``depth`` beyond it, ``width`` wide."""
         cfg = self.configs[0]

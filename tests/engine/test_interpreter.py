@@ -1,4 +1,5 @@
-"""The numba tree interpreter gives exactly what the Python closures give."""
+"""The numba tree interpreter, with the foraging set's opcodes, gives exactly what the
+Python closures give."""
 
 from types import SimpleNamespace
 
@@ -7,12 +8,14 @@ import pytest
 
 from evoforage.engine.psets import TypedPrimitiveSet
 from evoforage.engine.trees import generate, parse_tree, ramped_half_and_half
-from evoforage.problems.foraging import fast_trees as ft
+from evoforage.engine import interpreter as ft
 from evoforage.problems.foraging.config import MORPHOLOGY_DIR, load_morphology
 from evoforage.problems.foraging.controllers import TreeTeamController
 from evoforage.problems.foraging.sensors.base import GPInput
+from primitives import foraging as F
 from primitives.foraging import (
-    TWO_PI, Boolean, FloatLiteral, FloatVariable, GPFloat, RandomSource, WheelDrive, build_pset,
+    INTERPRETER, TWO_PI, Boolean, FloatLiteral, FloatVariable, GPFloat, RandomSource, WheelDrive,
+    build_pset,
 )
 
 MORPHOLOGIES = sorted(p.stem for p in MORPHOLOGY_DIR.glob("*.yaml"))
@@ -67,7 +70,7 @@ def compare_team(morph, strings, seed, steps=4, pset_options=None, homogeneous=F
     rng_fast = np.random.default_rng(seed)
     rng_stream = np.random.default_rng(seed)
     ctrl.reset(SimpleNamespace(n_robots=N_ROBOTS), rng_py)
-    programs = ft.compile_programs([parse_tree(s, ctrl.pset) for s in strings], ctrl.pset)
+    programs = INTERPRETER.compile_programs([parse_tree(s, ctrl.pset) for s in strings], ctrl.pset)
     robot_program = (np.zeros(N_ROBOTS, dtype=np.int64) if homogeneous
                      else np.arange(N_ROBOTS, dtype=np.int64))
     stream = ft.UniformStream(rng_stream, block=7)  # tiny blocks: refills mid-episode
@@ -82,10 +85,10 @@ def compare_team(morph, strings, seed, steps=4, pset_options=None, homogeneous=F
         before = out.copy()
         ref = ctrl.act(inputs, active).copy()
         n = ft.random_draws_needed(programs, robot_program, active)
-        used = ft.evaluate_programs(programs, robot_program, inputs, active, rng_fast.random(n),
+        used = INTERPRETER.evaluate_programs(programs, robot_program, inputs, active, rng_fast.random(n),
                                     out)
         assert used == n
-        ft.evaluate_step(programs, robot_program, inputs, active, stream, out_stream)
+        INTERPRETER.evaluate_step(programs, robot_program, inputs, active, stream, out_stream)
         for i in np.flatnonzero(active):
             assert same(out[i], ref[i]), (strings[0 if homogeneous else i], inputs[i], out[i],
                                           ref[i])
@@ -175,15 +178,15 @@ def test_random_bearing_value_is_u_times_two_pi():
     pset = build_pset(morph.gp_inputs, source)
     tree = parse_tree("WheelDriveFromBearing(IF_Bearing(ON_TARGET, RandomBearing, "
                       "RandomBearing))", pset)
-    programs = ft.compile_programs([tree], pset)
+    programs = INTERPRETER.compile_programs([tree], pset)
     out = np.zeros((2, 2))
     inputs = np.zeros((2, 2, 4))
     inputs[0, 1, 0] = 1.0  # robot 0 on target: the first RandomBearing
     u = np.array([0.1, 0.2, 0.3, 0.4])
-    used = ft.evaluate_programs(programs, np.zeros(2, dtype=np.int64), inputs,
+    used = INTERPRETER.evaluate_programs(programs, np.zeros(2, dtype=np.int64), inputs,
                                 np.ones(2, dtype=bool), u, out)
     assert used == 4
-    expect = [ft.F.wheel_drive_from_bearing(0.1 * TWO_PI), ft.F.wheel_drive_from_bearing(0.4 * TWO_PI)]
+    expect = [F.wheel_drive_from_bearing(0.1 * TWO_PI), F.wheel_drive_from_bearing(0.4 * TWO_PI)]
     assert same(out, expect)
 
 
@@ -192,32 +195,32 @@ def test_encode_and_link_equal_compile():
     morph = load_morphology("3T")
     pset = build_pset(morph.gp_inputs)
     trees = ramped_half_and_half(pset, np.random.default_rng(2), 10, 2, 6)
-    whole = ft.compile_programs(trees, pset)
-    linked = ft.link_programs([ft.encode_tree(t, pset) for t in trees])
+    whole = INTERPRETER.compile_programs(trees, pset)
+    linked = ft.link_programs([INTERPRETER.encode_tree(t, pset) for t in trees])
     assert np.array_equal(whole.packed.view(np.int64), linked.packed.view(np.int64))
     assert whole.n_programs == 10 and whole.n_inputs <= len(morph.gp_inputs)
-    assert ft.link_programs([ft.encode_tree(trees[0], pset)], n_inputs=9).n_inputs == 9
-    assert all(ft.disassemble(whole, p) for p in range(10))
+    assert ft.link_programs([INTERPRETER.encode_tree(trees[0], pset)], n_inputs=9).n_inputs == 9
+    assert all(INTERPRETER.disassemble(whole, p) for p in range(10))
 
 
 def test_bad_calls_raise():
     morph = load_morphology("1U")
     pset = build_pset(morph.gp_inputs)
     tree = "IF_WheelDrive(ON_TARGET, WheelDriveFromBearing(RandomBearing), SpotTurnLeft)"
-    programs = ft.compile_programs([parse_tree(tree, pset)], pset)
+    programs = INTERPRETER.compile_programs([parse_tree(tree, pset)], pset)
     assert programs.n_inputs == 2
     inputs = np.zeros((3, 2, 4))
     out = np.zeros((3, 2))
     active = np.ones(3, dtype=bool)
     with pytest.raises(ValueError, match="too few uniforms"):
-        ft.evaluate_programs(programs, np.zeros(3, dtype=np.int64), inputs, active,
+        INTERPRETER.evaluate_programs(programs, np.zeros(3, dtype=np.int64), inputs, active,
                              np.zeros(2), out)
     with pytest.raises(IndexError):
-        ft.evaluate_programs(programs, np.array([0, 1, 0]), inputs, active, np.zeros(3), out)
+        INTERPRETER.evaluate_programs(programs, np.array([0, 1, 0]), inputs, active, np.zeros(3), out)
     with pytest.raises(IndexError):
         ft.random_draws_needed(programs, np.array([0, -1, 0]), active)
     with pytest.raises(ValueError, match="too few inputs"):
-        ft.evaluate_programs(programs, np.zeros(3, dtype=np.int64), np.zeros((3, 1, 4)),
+        INTERPRETER.evaluate_programs(programs, np.zeros(3, dtype=np.int64), np.zeros((3, 1, 4)),
                              active, np.zeros(3), out)
 
 
@@ -231,13 +234,13 @@ def test_unsupported_primitives_raise():
     pset.add_primitive(lambda a, b: a + b, [GPFloat, GPFloat], FloatVariable, "Add")
     tree = parse_tree("WheelDriveFromFloats(Add(0.5, ReadingToFloat(U0)), 0.0)", pset)
     with pytest.raises(ft.UnsupportedPrimitive, match="Add"):
-        ft.compile_programs([parse_tree("SpotTurnLeft", pset), tree], pset)
+        INTERPRETER.compile_programs([parse_tree("SpotTurnLeft", pset), tree], pset)
 
     # a dynamic terminal other than RandomBearing
     pset = build_pset(morph.gp_inputs)
     pset.add_dynamic_terminal(lambda: 0.25, FloatVariable, "Noise")
     with pytest.raises(ft.UnsupportedPrimitive, match="Noise"):
-        ft.compile_programs([parse_tree("WheelDriveFromFloats(Noise, 0.0)", pset)], pset)
+        INTERPRETER.compile_programs([parse_tree("WheelDriveFromFloats(Noise, 0.0)", pset)], pset)
 
     # a known name bound to other semantics
     pset = TypedPrimitiveSet("other", [("ON", Boolean)], WheelDrive)
@@ -247,15 +250,15 @@ def test_unsupported_primitives_raise():
     pset.add_terminal((1.0, 1.0), WheelDrive, "Ahead")
     pset.finalize(3)
     with pytest.raises(ft.UnsupportedPrimitive, match="WheelDriveFromFloats"):
-        ft.compile_programs([parse_tree("WheelDriveFromFloats(0.5, 0.5)", pset)], pset)
+        INTERPRETER.compile_programs([parse_tree("WheelDriveFromFloats(0.5, 0.5)", pset)], pset)
     # ... while its own literals are fine
-    programs = ft.compile_programs([parse_tree("Ahead", pset)], pset)
+    programs = INTERPRETER.compile_programs([parse_tree("Ahead", pset)], pset)
     out = np.zeros((1, 2))
-    ft.evaluate_programs(programs, np.zeros(1, dtype=np.int64), np.zeros((1, 1, 4)),
+    INTERPRETER.evaluate_programs(programs, np.zeros(1, dtype=np.int64), np.zeros((1, 1, 4)),
                          np.ones(1, dtype=bool), np.zeros(0), out)
     assert out.tolist() == [[1.0, 1.0]]
 
     # an input that is neither a reading nor a Boolean (the controller passes it a 4-tuple)
     pset = build_pset([GPInput("X", "FloatVariable"), GPInput("U0", "ProximityReading")])
     with pytest.raises(ft.UnsupportedPrimitive, match="X"):
-        ft.compile_programs([parse_tree("WheelDriveFromFloats(X, 0.0)", pset)], pset)
+        INTERPRETER.compile_programs([parse_tree("WheelDriveFromFloats(X, 0.0)", pset)], pset)

@@ -1,0 +1,92 @@
+"""Compiled kernels assembled from a template and the functions it calls, cached on disk.
+
+A generic loop (the tree interpreter, an episode loop) calls functions that another module
+supplies (a primitive set's operations, a controller's step). A numba closure over those
+functions would be recompiled in every process (numba cannot cache a closure over a
+dispatcher), so instead :func:`specialise` copies the template with the functions bound as
+*globals*: numba inlines them as it would any global function, and caches the result like
+any top-level ``@njit(cache=True)`` function.
+
+The cache entry is named after a fingerprint of the source files the kernel depends on (the
+template's, and, recursively, those of the compiled functions bound to it or named in their
+code), so editing any of them compiles afresh instead of loading stale machine code.
+
+Usage::
+
+    def _loop_template(x, n):          # in some module; calls ``step``, bound below
+        for i in range(n):
+            x = step(x, i)
+        return x
+
+    loop = specialise(_loop_template, "double", step=double_step)   # a numba dispatcher
+"""
+
+from __future__ import annotations
+
+import hashlib
+import types
+from pathlib import Path
+
+from numba import njit
+from numba.core.registry import CPUDispatcher
+
+_FILE_DIGESTS: dict[str, bytes] = {}
+
+
+def _file_digest(path: str) -> bytes:
+    digest = _FILE_DIGESTS.get(path)
+    if digest is None:
+        try:
+            digest = hashlib.sha256(Path(path).read_bytes()).digest()
+        except OSError:  # no source file (e.g. an interactive session): name it only
+            digest = hashlib.sha256(path.encode()).digest()
+        _FILE_DIGESTS[path] = digest
+    return digest
+
+
+def _fingerprint(func: types.FunctionType, bound: dict, seen: set, h) -> None:
+    """Feed ``h`` the source files of ``func`` and of the compiled functions it calls."""
+    code = func.__code__
+    if code.co_filename in seen:
+        return
+    seen.add(code.co_filename)
+    h.update(_file_digest(code.co_filename))
+    names = set(code.co_names)
+    for const in code.co_consts:  # nested code objects (e.g. comprehensions) name globals too
+        if isinstance(const, types.CodeType):
+            names |= set(const.co_names)
+    for name in sorted(names):
+        value = bound.get(name, func.__globals__.get(name))
+        if isinstance(value, CPUDispatcher):
+            known = getattr(value, "fingerprint", None)
+            if known is not None:
+                h.update(known.encode())
+            else:
+                _fingerprint(value.py_func, {}, seen, h)
+
+
+def specialise(template: types.FunctionType, name: str, **bindings) -> CPUDispatcher:
+    """``@njit(cache=True, nogil=True)`` of ``template`` with ``bindings`` as its globals.
+
+    ``name`` (an identifier, kept as the dispatcher's ``specialised_name``) tells the
+    specialisations of one template apart; the dispatcher's ``fingerprint`` attribute
+    identifies its sources, so a kernel specialised with this one as a binding is recompiled
+    when they change.
+    """
+    if not name.isidentifier():
+        raise ValueError(f"{name!r} is not an identifier")
+    h = hashlib.sha256(name.encode())
+    _fingerprint(template, bindings, set(), h)
+    fingerprint = h.hexdigest()[:12]
+    namespace = dict(template.__globals__)
+    namespace.update(bindings)
+    func = types.FunctionType(template.__code__, namespace, template.__name__,
+                              template.__defaults__, template.__closure__)
+    # the cache file is named after the qualified name: one per specialisation and source
+    func.__qualname__ = f"{template.__name__}_{name}_{fingerprint}"
+    func.__module__ = template.__module__
+    func.__doc__ = template.__doc__
+    dispatcher = njit(cache=True, nogil=True)(func)
+    dispatcher.fingerprint = fingerprint
+    dispatcher.specialised_name = name
+    return dispatcher
