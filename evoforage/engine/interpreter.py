@@ -435,8 +435,8 @@ def make_kernel(name: str, apply_op, value_width: int, input_columns: int):
     """
     if value_width not in (1, 2):
         raise ValueError("value_width must be 1 or 2 (a literal holds two floats)")
-    return specialise(_kernel_template, name, apply_op=apply_op, VALUE_WIDTH=int(value_width),
-                      INPUT_COLUMNS=int(input_columns))
+    return specialise(_kernel_template, name, refcounts=False, apply_op=apply_op,
+                      VALUE_WIDTH=int(value_width), INPUT_COLUMNS=int(input_columns))
 
 
 def _step_template(state, inputs, active, uniforms, u0, out):
@@ -525,7 +525,7 @@ class TreeInterpreter:
         agent_program)``: the kernel in the form of a controller's step function for a
         compiled episode loop."""
         name = getattr(self.kernel, "specialised_name", self.kernel.__name__)
-        return specialise(_step_template, name, kernel=self.kernel)
+        return specialise(_step_template, name, refcounts=False, kernel=self.kernel)
 
     def encode_tree(self, tree: gp.PrimitiveTree, pset) -> EncodedTree:
         """Encode one tree, or raise :class:`UnsupportedPrimitive`."""

@@ -65,8 +65,14 @@ def _fingerprint(func: types.FunctionType, bound: dict, seen: set, h) -> None:
                 _fingerprint(value.py_func, {}, seen, h)
 
 
-def specialise(template: types.FunctionType, name: str, **bindings) -> CPUDispatcher:
+def specialise(template: types.FunctionType, name: str, refcounts: bool = True,
+               **bindings) -> CPUDispatcher:
     """``@njit(cache=True, nogil=True)`` of ``template`` with ``bindings`` as its globals.
+
+    ``refcounts=False`` compiles without numba's reference counting (the function may then
+    allocate no array): needed where an inlined function that takes arrays runs in an inner
+    loop, since numba counts references at every inlined call (an atomic increment and
+    decrement per array, which made the interpreter three times slower).
 
     ``name`` (an identifier, kept as the dispatcher's ``specialised_name``) tells the
     specialisations of one template apart; the dispatcher's ``fingerprint`` attribute
@@ -75,7 +81,7 @@ def specialise(template: types.FunctionType, name: str, **bindings) -> CPUDispat
     """
     if not name.isidentifier():
         raise ValueError(f"{name!r} is not an identifier")
-    h = hashlib.sha256(name.encode())
+    h = hashlib.sha256(f"{name} {refcounts}".encode())
     _fingerprint(template, bindings, set(), h)
     fingerprint = h.hexdigest()[:12]
     namespace = dict(template.__globals__)
@@ -86,7 +92,8 @@ def specialise(template: types.FunctionType, name: str, **bindings) -> CPUDispat
     func.__qualname__ = f"{template.__name__}_{name}_{fingerprint}"
     func.__module__ = template.__module__
     func.__doc__ = template.__doc__
-    dispatcher = njit(cache=True, nogil=True)(func)
+    options = {} if refcounts else {"_nrt": False}
+    dispatcher = njit(cache=True, nogil=True, **options)(func)
     dispatcher.fingerprint = fingerprint
     dispatcher.specialised_name = name
     return dispatcher
