@@ -47,10 +47,12 @@ def _file_digest(path: str) -> bytes:
 def _fingerprint(func: types.FunctionType, bound: dict, seen: set, h) -> None:
     """Feed ``h`` the source files of ``func`` and of the compiled functions it calls."""
     code = func.__code__
-    if code.co_filename in seen:
+    if code in seen:
         return
-    seen.add(code.co_filename)
-    h.update(_file_digest(code.co_filename))
+    seen.add(code)
+    if code.co_filename not in seen:
+        seen.add(code.co_filename)
+        h.update(_file_digest(code.co_filename))
     names = set(code.co_names)
     for const in code.co_consts:  # nested code objects (e.g. comprehensions) name globals too
         if isinstance(const, types.CodeType):
