@@ -33,6 +33,7 @@ from typing import Callable
 import numba
 import numpy as np
 from deap import gp
+from numba.extending import register_jitable
 
 from evoforage.engine.interpreter import (
     FIRST_PRIMITIVE_OP, TreeEncoder, TreeInterpreter, UnsupportedPrimitive, make_kernel,
@@ -69,21 +70,29 @@ GP_TYPES = {cls.__name__: cls for cls in (
 
 TWO_PI = 2.0 * math.pi
 
+#: marks a formula that numba code may call too: it stays a plain Python function for the
+#: closures, and numba compiles the same source where a kernel calls it (LLVM inlines it)
+jitable = register_jitable
 
+
+@jitable
 def clamp(x: float) -> float:
     """``x`` limited to [-1, 1] (NaN passes through)."""
     return -1.0 if x < -1.0 else (1.0 if x > 1.0 else x)
 
 
+@jitable
 def wrap_bearing(x: float) -> float:
     """``x`` in [0, 2 pi): Python's ``x % (2 pi)``."""
     return x % TWO_PI
 
 
+@jitable
 def wheel_drive_from_floats(a, b):
     return (clamp(a), clamp(b))
 
 
+@jitable
 def wheel_drive_from_bearing(bearing):
     """Wheel drives (left, right) that head for ``bearing`` (radians, 0 ahead, CCW positive).
 
@@ -109,16 +118,10 @@ def wheel_drive_from_bearing(bearing):
     return (left / scale, right / scale)
 
 
-#: the formulas above compiled by numba, for kernels (same source, same results)
-clamp_jit = numba.njit(inline="always")(clamp)
-wrap_bearing_jit = numba.njit(inline="always")(wrap_bearing)
-wheel_drive_from_bearing_jit = numba.njit(inline="always")(wheel_drive_from_bearing)
-
-
 @numba.njit(cache=True)
 def _wheel_drives_into(bearing, out):
     for i in range(bearing.shape[0]):
-        out[i, 0], out[i, 1] = wheel_drive_from_bearing_jit(bearing[i])
+        out[i, 0], out[i, 1] = wheel_drive_from_bearing(bearing[i])
 
 
 def wheel_drives_from_bearings(bearing: np.ndarray) -> np.ndarray:
@@ -149,10 +152,12 @@ def reading_is_of_type(r, kind):
     return r[KIND] == kind
 
 
+@jitable
 def scale_wheel_drive(s, w):
     return (s * w[0], s * w[1])
 
 
+@jitable
 def greater_than(a, b):
     return a > b
 
@@ -414,7 +419,8 @@ class ForagingEncoder(TreeEncoder):
 
 @numba.njit(inline="always")
 def _apply_op(op, a, j, prog, code, sp, inputs, i):
-    """The kernel's operations: the formulas above, on the stack ``prog[.., 0:2]``."""
+    """The kernel's operations: the primitives' own functions (compiled), on the stack
+    ``prog[.., 0:2]``; a reading's columns are read where the Python function indexes it."""
     if op == OP_JF_VAR:
         return sp, inputs[i, a, VALUE] == 0.0
     if op == OP_BOOL_INPUT:
@@ -427,22 +433,22 @@ def _apply_op(op, a, j, prog, code, sp, inputs, i):
         prog[sp, 0] = inputs[i, a, RAW]
         return sp + 1, False
     if op == OP_V_BEAR:
-        prog[sp, 0] = wrap_bearing_jit(inputs[i, a, BEARING])
+        prog[sp, 0] = wrap_bearing(inputs[i, a, BEARING])
         return sp + 1, False
     if op == OP_V_PRESENT:
         prog[sp, 0] = 1.0 if inputs[i, a, VALUE] != 0.0 else 0.0
         return sp + 1, False
     if op == OP_JF_GT_C:
-        return sp - 1, not prog[sp - 1, 0] > prog[j, 2]
+        return sp - 1, not greater_than(prog[sp - 1, 0], prog[j, 2])
     if op == OP_JF_GT:
-        return sp - 2, not prog[sp - 2, 0] > prog[sp - 1, 0]
+        return sp - 2, not greater_than(prog[sp - 2, 0], prog[sp - 1, 0])
     if op == OP_JF_ISTYPE_C:
         return sp, not inputs[i, a, KIND] == prog[j, 2]
     if op == OP_GT_C:
-        prog[sp - 1, 0] = 1.0 if prog[sp - 1, 0] > prog[j, 2] else 0.0
+        prog[sp - 1, 0] = 1.0 if greater_than(prog[sp - 1, 0], prog[j, 2]) else 0.0
         return sp, False
     if op == OP_GT:
-        prog[sp - 2, 0] = 1.0 if prog[sp - 2, 0] > prog[sp - 1, 0] else 0.0
+        prog[sp - 2, 0] = 1.0 if greater_than(prog[sp - 2, 0], prog[sp - 1, 0]) else 0.0
         return sp - 1, False
     if op == OP_V_ISTYPE_C:
         prog[sp, 0] = 1.0 if inputs[i, a, KIND] == prog[j, 2] else 0.0
@@ -461,27 +467,25 @@ def _apply_op(op, a, j, prog, code, sp, inputs, i):
         prog[sp - 1, 0] = inputs[i, int(prog[sp - 1, 0]), RAW]
         return sp, False
     if op == OP_R_BEAR:
-        prog[sp - 1, 0] = wrap_bearing_jit(inputs[i, int(prog[sp - 1, 0]), BEARING])
+        prog[sp - 1, 0] = wrap_bearing(inputs[i, int(prog[sp - 1, 0]), BEARING])
         return sp, False
     if op == OP_R_PRESENT:
         prog[sp - 1, 0] = 1.0 if inputs[i, int(prog[sp - 1, 0]), VALUE] != 0.0 else 0.0
         return sp, False
     if op == OP_WD_FLOATS:
-        prog[sp - 2, 0] = clamp_jit(prog[sp - 2, 0])
-        prog[sp - 2, 1] = clamp_jit(prog[sp - 1, 0])
+        prog[sp - 2, 0], prog[sp - 2, 1] = wheel_drive_from_floats(prog[sp - 2, 0],
+                                                                       prog[sp - 1, 0])
         return sp - 1, False
     if op == OP_WD_BEARING:
-        prog[sp - 1, 0], prog[sp - 1, 1] = wheel_drive_from_bearing_jit(prog[sp - 1, 0])
+        prog[sp - 1, 0], prog[sp - 1, 1] = wheel_drive_from_bearing(prog[sp - 1, 0])
         return sp, False
     if op == OP_SCALE_C:
-        c = prog[j, 2]
-        prog[sp - 1, 0] = c * prog[sp - 1, 0]
-        prog[sp - 1, 1] = c * prog[sp - 1, 1]
+        prog[sp - 1, 0], prog[sp - 1, 1] = scale_wheel_drive(
+            prog[j, 2], (prog[sp - 1, 0], prog[sp - 1, 1]))
         return sp, False
     if op == OP_SCALE:
-        c = prog[sp - 2, 0]
-        prog[sp - 2, 0] = c * prog[sp - 1, 0]
-        prog[sp - 2, 1] = c * prog[sp - 1, 1]
+        prog[sp - 2, 0], prog[sp - 2, 1] = scale_wheel_drive(
+            prog[sp - 2, 0], (prog[sp - 1, 0], prog[sp - 1, 1]))
         return sp - 1, False
     raise ValueError("bad opcode")
 

@@ -22,7 +22,7 @@ from evoforage.problems.foraging.controllers import RandomController, TreeTeamCo
 from evoforage.problems.foraging.sensors import GPInput, Sensor, SensorConfig, register_sensor
 from evoforage.problems.foraging.sensors.pickup import PickupConfig, PickupSensor
 from evoforage.problems.foraging.world import ForagingWorld
-from primitives.foraging import BEARING, wheel_drive_from_bearing_jit, wheel_drives_from_bearings
+from primitives.foraging import BEARING, wheel_drive_from_bearing, wheel_drives_from_bearings
 
 LOGGER = "evoforage.problems.foraging.world"
 
@@ -36,7 +36,7 @@ def wobble_step(state, inputs, active, uniforms, u0, drives):
     for i in range(active.shape[0]):
         if active[i]:
             bearing = inputs[i, column[0], BEARING] + (uniforms[u] - 0.5)
-            drives[i, 0], drives[i, 1] = wheel_drive_from_bearing_jit(bearing)
+            drives[i, 0], drives[i, 1] = wheel_drive_from_bearing(bearing)
             u += 1
     return u
 
