@@ -14,7 +14,7 @@ from numba import njit
 
 import evoforage.problems.foraging.sensors as sensors
 from evoforage.engine.interpreter import UniformStream
-from evoforage.problems.foraging.compiled_episode import MOUNT_KINDS, CompiledControl
+from evoforage.problems.foraging.compiled_episode import LOOP_KINDS, MOUNT_KINDS, CompiledControl
 from evoforage.problems.foraging.config import (
     TaskConfig, load_morphology, load_task, morphology_from_text,
 )
@@ -168,8 +168,8 @@ def test_a_python_controller_steps_through_python_and_says_so_once(caplog):
     assert len(notes(caplog)) == 1
 
 
-def test_mount_kinds_are_the_built_in_kernels():
-    assert {k.name for k in MOUNT_KINDS.values()} == {"cone", "target"}
+def test_mount_kinds_are_the_kernels_the_loop_calls():
+    assert {k.name for k in MOUNT_KINDS.values()} == set(LOOP_KINDS) == {"cone", "target"}
 
 
 # ----------------------------------------------------------------- attaching, arrays

@@ -89,13 +89,17 @@ class MountKind:
     fields: tuple[tuple[str, type], ...]
 
 
-#: mount-group type -> its kernel; ``compiled_mounts()`` returns groups of these types
+#: mount-group type -> its kernel; ``compiled_mounts()`` returns groups of these types. The
+#: loop calls one kernel per kind (``cone_readings``, ``target_readings``): a new kind needs
+#: its kernel called in :func:`_advance_template` too, and its name in :data:`LOOP_KINDS`.
 MOUNT_KINDS: dict[type, MountKind] = {
     ConeMounts: MountKind("cone", (("bearing", np.float64), ("half_fov", np.float64),
                                    ("range", np.float64), ("dead_zone", np.float64),
                                    ("report_kind", np.bool_))),
     TargetMounts: MountKind("target", (("radius", np.float64), ("threshold", np.float64))),
 }
+#: the kinds whose kernels the loop calls, in the order it takes their parameters
+LOOP_KINDS = ("cone", "target")
 
 
 @dataclass(frozen=True)
@@ -116,7 +120,7 @@ def compiled_sensing(world) -> CompiledSensing | str:
             return f"sensor plugin {plugin.type_name!r} has no compiled kernel"
         for group in groups:
             kind = MOUNT_KINDS.get(type(group))
-            if kind is None:
+            if kind is None or kind.name not in LOOP_KINDS:
                 return (f"sensor plugin {plugin.type_name!r} gives {type(group).__name__}, "
                         "which the compiled loop does not know")
             fields, columns = parts[kind.name]
@@ -166,7 +170,7 @@ def run_compiled(world, control: CompiledControl, limit: int) -> bool:
     if isinstance(sensing, str):
         python_loop_note(sensing)
         return False
-    cones, targets = sensing.params["cone"], sensing.params["target"]
+    cones, targets = (sensing.params[name] for name in LOOP_KINDS)
     a = world.arrays
     p = world.params
     io = world.body_io
