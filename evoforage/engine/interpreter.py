@@ -45,6 +45,21 @@ index, by :data:`OP_INPUT`; the primitive set's operations read its columns from
 Opcodes below :data:`FIRST_PRIMITIVE_OP` belong to this module; a primitive set numbers its
 own from there. Its operations may also jump: they return whether to take the jump whose
 target (relative to the program's first row) the row keeps in column 3 as int64 bits.
+
+A primitive set's interpreter, in short (``primitives/foraging.py`` is the full example)::
+
+    class MyEncoder(TreeEncoder):          # value_width, root_type, if_function, ...
+        def primitive(self, node, children):
+            for child in children:
+                self.visit(child)
+            self.emit(OP_MINE, push=1 - len(children))
+
+    @numba.njit
+    def apply_my_op(op, a, j, prog, code, sp, inputs, i):   # -> (sp, jump)
+        ...
+
+    MY_INTERPRETER = TreeInterpreter(MyEncoder, make_kernel("mine", apply_my_op, 1, 1))
+    pset.interpreter = MY_INTERPRETER
 """
 
 from __future__ import annotations
@@ -428,7 +443,9 @@ def make_kernel(name: str, apply_op, value_width: int, input_columns: int):
     ``prog[k, :value_width]``; ``code`` is ``prog`` as int64), the literals are
     ``prog[j, 2:4]``, input ``k`` of agent ``i`` is ``inputs[i, k, :input_columns]``. It
     returns the new stack top and whether to jump to the row's column-3 target; it raises
-    ``ValueError`` for an opcode it does not know.
+    ``ValueError`` for an opcode it does not know. The kernel is compiled without reference
+    counting (see :func:`~evoforage.engine.jit.specialise`), so ``apply_op`` must not
+    allocate arrays.
 
     The kernel is ``kernel(prog, agent_program, inputs, active, uniforms, u0, out) -> u``
     (``prog`` = :attr:`Programs.packed`; see :meth:`TreeInterpreter.evaluate_programs`).
