@@ -48,7 +48,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
-from typing import TYPE_CHECKING, ClassVar
+from typing import ClassVar
 
 import numpy as np
 import keyword
@@ -57,8 +57,9 @@ from pydantic import BaseModel, ConfigDict, Field, field_validator
 
 from evoforage.problems.foraging.geometry import cone_readings
 
-if TYPE_CHECKING:  # pragma: no cover
-    from evoforage.problems.foraging.world import ForagingWorld, WorldState
+# annotations name the world's WorldState and ForagingWorld without importing them: the world
+# imports the sensors, not the other way round
+
 
 #: Columns of a reading record: the value the controller sees, the raw measurement
 #: (distance for cone sensors, footprint fraction for the target-area sensor), the sensor's
