@@ -8,8 +8,8 @@ dispatcher), so instead :func:`specialise` copies the template with the function
 any top-level ``@njit(cache=True)`` function.
 
 The cache entry is named after a fingerprint of the source files the kernel depends on (the
-template's, and, recursively, those of the compiled functions bound to it or named in their
-code), so editing any of them compiles afresh instead of loading stale machine code.
+template's, and, recursively, those of the functions bound to it or named in their code), so
+editing any of them compiles afresh instead of loading stale machine code.
 
 Usage::
 
@@ -65,6 +65,8 @@ def _fingerprint(func: types.FunctionType, bound: dict, seen: set, h) -> None:
                 h.update(known.encode())
             else:
                 _fingerprint(value.py_func, {}, seen, h)
+        elif isinstance(value, types.FunctionType):  # e.g. a register_jitable formula
+            _fingerprint(value, {}, seen, h)
 
 
 def specialise(template: types.FunctionType, name: str, refcounts: bool = True,
