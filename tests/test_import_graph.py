@@ -1,7 +1,7 @@
 """The dependency rules of the layout, read from the source (every import, also those inside
 functions): the engine imports no problem and nothing above it; a problem imports no other
-problem; ``primitives/`` imports no problem; and nothing inside ``evoforage/`` imports in a
-cycle."""
+problem; ``primitives/`` imports no problem; nothing inside ``evoforage/`` imports in a cycle;
+and the foraging world does not import its compiled loop (the loop imports the world)."""
 
 import ast
 from pathlib import Path
@@ -114,3 +114,9 @@ def test_no_import_cycles():
         if v not in index:
             strongconnect(v)
     assert not cycles
+
+
+def test_the_foraging_world_does_not_import_its_compiled_loop():
+    g = graph()
+    assert "evoforage.problems.foraging.compiled_episode" not in g["evoforage.problems.foraging.world"]
+    assert "evoforage.problems.foraging.world" in g["evoforage.problems.foraging.compiled_episode"]
