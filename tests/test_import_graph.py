@@ -70,9 +70,14 @@ def test_engine_imports_no_problem_and_nothing_above_it():
     assert not bad
 
 
+# a problem built on another's world, by design: automata control robots of the foraging world
+BUILT_ON = {("hfa", "foraging")}
+
+
 def test_no_problem_imports_another():
     bad = {(m, t) for m, ts in graph().items() if problem_of(m)
-           for t in ts if problem_of(t) and problem_of(t) != problem_of(m)}
+           for t in ts if problem_of(t) and problem_of(t) != problem_of(m)
+           and (problem_of(m), problem_of(t)) not in BUILT_ON}
     assert not bad
 
 
