@@ -1,0 +1,24 @@
+# The hand-written forager: Wander -> GoTo(resource) -> Grab -> (the pickup heuristic
+# carries the load into the target area) -> Release -> Wander. Needs a typed sensor.
+name: forager
+start: search
+states:
+  search:
+    automaton: wander
+    transitions:
+      - if CanSee(resource): approach
+  approach:
+    automaton: goto(resource)
+    transitions:
+      - if Attached: release
+      - if CanSee(resource) and DistanceTo(resource) < 0.3: grab
+      - if Done: search
+  grab:
+    behaviour: Grab
+    transitions:
+      - if Attached: release
+      - if TimeInState >= 20: search
+  release:
+    behaviour: Release
+    transitions:
+      - if TimeInState >= 15: search
