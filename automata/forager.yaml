@@ -1,16 +1,19 @@
 # The hand-written forager: Wander -> GoTo(resource) -> Grab -> (the pickup heuristic
-# carries the load into the target area) -> Release -> Wander. Needs a typed sensor.
+# carries the load into the target area) -> Release -> Wander. It leaves alone resources
+# seen from inside the target area (collected ones: pushing them knocks them out). Needs a
+# typed sensor.
 name: forager
 start: search
 states:
   search:
     automaton: wander
     transitions:
-      - if CanSee(resource): approach
+      - if CanSee(resource) and not InTargetArea: approach
   approach:
     automaton: goto(resource)
     transitions:
       - if Attached: release
+      - if InTargetArea: search
       - if CanSee(resource) and DistanceTo(resource) < 0.3: grab
       - if Done: search
   grab:

@@ -8,11 +8,12 @@ states:
   search:
     automaton: wander
     transitions:
-      - if CanSee(resource): approach
+      - if CanSee(resource) and not InTargetArea: approach
   approach:
     automaton: goto(resource)
     transitions:
       - if Attached: release
+      - if InTargetArea: search
       - if CanSee(resource) and DistanceTo(resource) < 0.5: wait
       - if Done: search
   wait:

@@ -99,6 +99,15 @@ class AutomatonController:
         self.nodes = nodes
         self.layout = layout
         self.paths = state_paths(nodes)
+        self._order = []  # (node, state) depth first: a state, then its sub-automaton's
+
+        def walk(n):
+            for s, child in enumerate(nodes[n].children):
+                self._order.append((n, s))
+                if child is not None:
+                    walk(child)
+
+        walk(0)
         self.root_transitions = root_transitions
         self.gp_features = gp_features or []
 
@@ -118,8 +127,8 @@ class AutomatonController:
 
     @property
     def time_in_state(self) -> dict[str, int]:
-        return {path: int(c) for paths, counts in zip(self.paths, self.counts)
-                for path, c in zip(paths, counts)}
+        """Robot-steps per state path, depth first (``approach``, ``approach/ahead``, ...)."""
+        return {self.paths[n][s]: int(self.counts[n][s]) for n, s in self._order}
 
     def act(self, inputs, controlled):
         drives = self.drives

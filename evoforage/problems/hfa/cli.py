@@ -1,0 +1,196 @@
+"""The automata's own commands, under ``evoforage hfa``: ``simulate`` and ``draw``."""
+
+from __future__ import annotations
+
+import math
+import textwrap
+from pathlib import Path
+
+from evoforage.argtypes import positive_int, seed as seed_type
+from evoforage.errors import ConfigError
+
+
+def load_for(automaton: str, morphology):
+    """The automaton's hierarchy, checked against the morphology's sensors."""
+    from evoforage.problems.hfa.automaton import build_hierarchy, load_automaton
+    from evoforage.problems.hfa.controller import check_morphology
+    from evoforage.problems.hfa.features import SensorLayout
+
+    nodes = build_hierarchy(load_automaton(automaton))
+    layout = SensorLayout.of(morphology)
+    check_morphology(nodes, layout)
+    return nodes, layout
+
+
+def cmd_simulate(args) -> int:
+    from evoforage.problems.foraging.config import load_morphology, load_task, with_overrides
+    from evoforage.problems.foraging.render import GifRecorder, render_png
+    from evoforage.problems.foraging.world import ForagingWorld
+    from evoforage.problems.hfa.controller import AutomatonController
+    from evoforage.progress import print_json
+
+    if args.render and Path(args.render).suffix.lower() not in (".png", ".gif"):
+        raise ConfigError("--render", None, "", f"{args.render}: give a .png (the last step) "
+                          "or a .gif (the episode)")
+    morph = load_morphology(args.morphology)
+    nodes, layout = load_for(args.automaton, morph)
+    task = with_overrides(load_task(args.task or "small"), steps=args.steps, robots=args.robots)
+    controller = AutomatonController(nodes, layout)
+    world = ForagingWorld(task, morph)
+    recorder = GifRecorder(every=max(1, task.steps // 150)) \
+        if args.render and args.render.lower().endswith(".gif") else None
+    result = world.run_episode(controller, seed=args.seed, on_step=recorder)
+    if args.render:
+        Path(args.render).parent.mkdir(parents=True, exist_ok=True)
+        try:
+            recorder.save(args.render) if recorder is not None else render_png(world, args.render)
+        except OSError as err:
+            raise ConfigError("--render", None, "", f"cannot write {args.render}: "
+                              f"{err.strerror or err}") from None
+    name = nodes[0].automaton.name
+    out = result.to_dict()
+    out.pop("events")
+    out.update({"morphology": morph.name, "task": task.name, "controller": f"hfa:{name}",
+                "seed": args.seed, "events": len(result.events),
+                "time_in_state": controller.time_in_state})
+    if args.json:
+        print_json(out)
+        return 0
+    total = sum(task.resources.values())
+    print(f"{morph.name} on {task.name}, automaton {name}, seed {args.seed}")
+    print(f"  steps {result.steps}{' (all collected)' if result.finished else ''}")
+    print(f"  collected {sum(result.collected.values())}/{total}  {result.collected}   "
+          f"knocked out {result.knocked_out}")
+    print(f"  team fitness {result.team_fitness:.2f}   individual fitness max "
+          f"{max(result.individual_fitness):.2f} sum {sum(result.individual_fitness):.2f}")
+    steps = max(1, sum(v for k, v in controller.time_in_state.items() if "/" not in k))
+    print("  robot-steps per state:")
+    for path, count in controller.time_in_state.items():
+        depth = path.count("/")
+        print(f"    {'  ' * depth}{path.rsplit('/', 1)[-1]:<16} {count:>8}  "
+              f"{100 * count / steps:5.1f} %")
+    if args.render:
+        print(f"  rendered to {args.render}")
+    return 0
+
+
+# ----------------------------------------------------------------------------- drawing
+def draw_hierarchy(nodes, path: str) -> None:
+    """One panel per automaton of the hierarchy (each used automaton once, root first):
+    states as boxes (a sub-automaton's state double-framed and naming it, Done states grey,
+    the start state with an entry arrow), transitions as arrows labelled with their rules."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+    from matplotlib.patches import FancyArrowPatch, FancyBboxPatch
+
+    from evoforage.problems.hfa.automaton import unparse
+
+    panels, seen = [], set()
+    for node in nodes:
+        key = (node.automaton.name, tuple(sorted(node.args.items())))
+        if key not in seen:
+            seen.add(key)
+            panels.append(node)
+    cols = min(len(panels), 2)
+    rows = math.ceil(len(panels) / cols)
+    fig, axes = plt.subplots(rows, cols, figsize=(8 * cols, 7 * rows), squeeze=False)
+    for ax in axes.flat:
+        ax.set_axis_off()
+    for ax, node in zip(axes.flat, panels):
+        auto = node.automaton
+        names = auto.state_names
+        n = len(names)
+        pos = {s: (math.cos(math.pi / 2 - 2 * math.pi * k / n) * (0 if n == 1 else 1.25),
+                   math.sin(math.pi / 2 - 2 * math.pi * k / n) * (0 if n == 1 else 1.0))
+               for k, s in enumerate(names)}
+        ax.set_xlim(-1.7, 1.7)
+        ax.set_ylim(-1.6, 1.6)
+        ax.set_aspect("equal")
+        args = ", ".join(f"{k}={v}" for k, v in node.args.items())
+        ax.set_title(f"{auto.name}" + (f"({args})" if args else ""), fontsize=14,
+                     fontweight="bold")
+        for k, s in enumerate(names):
+            x, y = pos[s]
+            child = node.children[k]
+            if child is not None:
+                sub = nodes[child]
+                label = f"{s}\n[{sub.automaton.name}" + (
+                    f"({', '.join(sub.args.values())})" if sub.args else "") + "]"
+            else:
+                label = f"{s}\n{node.behaviours[k]}"
+            done = node.behaviours[k] is not None and node.behaviours[k].name == "Done"
+            face = "#dddddd" if done else ("#fbe3b5" if child is not None else "#cfe2f3")
+            box = FancyBboxPatch((x - 0.28, y - 0.13), 0.56, 0.26,
+                                 boxstyle="round,pad=0.02", fc=face, ec="black",
+                                 lw=3.0 if child is not None else 1.2, zorder=3)
+            ax.add_patch(box)
+            ax.text(x, y, label, ha="center", va="center", fontsize=9, zorder=4)
+            if k == node.start:
+                ax.annotate("", xy=(x - 0.3, y + 0.1), xytext=(x - 0.6, y + 0.35),
+                            arrowprops=dict(arrowstyle="-|>", lw=2), zorder=2)
+                ax.text(x - 0.62, y + 0.38, "start", fontsize=8, ha="right")
+        for k, s in enumerate(names):
+            edges: dict[str, list[str]] = {}
+            for order, rule in enumerate(node.rules[k]):
+                text = "else" if rule.condition is None else unparse(rule.condition)
+                edges.setdefault(rule.target, []).append(f"{order + 1}. {text}")
+            for target, lines in edges.items():
+                label = "\n".join(textwrap.fill(t, 34) for t in lines)
+                if target == s:
+                    x, y = pos[s]
+                    ax.text(x, y - 0.22, label + " (stay)", ha="center", va="top", fontsize=7,
+                            color="#555")
+                    continue
+                (x0, y0), (x1, y1) = pos[s], pos[target]
+                ax.add_patch(FancyArrowPatch((x0, y0), (x1, y1), connectionstyle="arc3,rad=0.2",
+                                             arrowstyle="-|>", mutation_scale=14, lw=1.2,
+                                             shrinkA=24, shrinkB=24, color="#333", zorder=1))
+                # the label a third of the way along, on the side the arc bends to, so the
+                # labels of A -> B and B -> A do not meet
+                dx, dy = x1 - x0, y1 - y0
+                norm = math.hypot(dx, dy) or 1.0
+                lx, ly = x0 + 0.4 * dx + dy / norm * 0.13, y0 + 0.4 * dy - dx / norm * 0.13
+                ax.text(lx, ly, label, ha="center", va="center", fontsize=7, color="#8b0000",
+                        zorder=5, bbox=dict(fc="white", ec="#e8c0c0", alpha=0.9, pad=1.0))
+    fig.tight_layout()
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+
+
+def cmd_draw(args) -> int:
+    from evoforage.problems.hfa.automaton import build_hierarchy, load_automaton
+
+    nodes = build_hierarchy(load_automaton(args.automaton))
+    if Path(args.output).suffix.lower() != ".png":
+        raise ConfigError("-o", None, "", f"{args.output}: give a .png file")
+    Path(args.output).parent.mkdir(parents=True, exist_ok=True)
+    try:
+        draw_hierarchy(nodes, args.output)
+    except OSError as err:
+        raise ConfigError("-o", None, "", f"cannot write {args.output}: "
+                          f"{err.strerror or err}") from None
+    print(f"drew {len(nodes)} automata ({', '.join(n.automaton.name for n in nodes)}) "
+          f"to {args.output}")
+    return 0
+
+
+def register(subparsers) -> None:
+    sim = subparsers.add_parser("simulate", help="run one foraging episode with every robot "
+                                                 "running an automaton")
+    sim.add_argument("automaton", help="automaton YAML, or a library name (forager, "
+                                       "forager_wait, wander)")
+    sim.add_argument("morphology", help="morphology YAML, or a shipped name (e.g. 3T)")
+    sim.add_argument("--task", help="small | medium | large | TASK.yaml (default small)")
+    sim.add_argument("--seed", type=seed_type, default=1, help="episode seed (default 1)")
+    sim.add_argument("--steps", type=positive_int, help="step limit (default: the task's)")
+    sim.add_argument("--robots", type=positive_int, help="robots (default: the task's)")
+    sim.add_argument("--json", action="store_true", help="print one JSON object")
+    sim.add_argument("--render", metavar="OUT.png|OUT.gif", help="draw the last step (PNG) or "
+                                                                 "the episode (GIF)")
+    sim.set_defaults(func=cmd_simulate)
+    draw = subparsers.add_parser("draw", help="draw an automaton and its sub-automata to PNG")
+    draw.add_argument("automaton", help="automaton YAML, or a library name")
+    draw.add_argument("-o", "--output", required=True, help="the PNG to write")
+    draw.set_defaults(func=cmd_draw)
