@@ -34,7 +34,8 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass, field
 
-from primitives.foraging import KIND, KIND_NONE, KIND_RESOURCE, KIND_ROBOT, KIND_WALL, RAW, VALUE, BEARING
+from evoforage.problems.hfa.automaton import Feature
+from primitives.foraging import BEARING, KIND, KIND_NONE, KIND_RESOURCE, KIND_ROBOT, KIND_WALL, RAW, VALUE
 
 KIND_OF = {"resource": KIND_RESOURCE, "robot": KIND_ROBOT, "wall": KIND_WALL}
 
@@ -133,3 +134,24 @@ def feature_value(feature, row, layout: SensorLayout, carried: bool):
     if name == "CanSee":
         return seen
     return distance if name == "DistanceTo" else direction
+
+
+def gp_features(layout: SensorLayout) -> list:
+    """The features an evolved transition tree reads, in order: for each of resource, robot,
+    wall and object the morphology sees, CanSee / DistanceTo / DirectionTo; InTargetArea
+    with a target-area sensor; Attached with a pickup; then Done and TimeInState. Names are
+    identifiers: ``CanSee_resource``."""
+    out = []
+    for target in ("resource", "robot", "wall", "object"):
+        if layout.seers(target):
+            out += [Feature("CanSee", target), Feature("DistanceTo", target),
+                    Feature("DirectionTo", target)]
+    if layout.target is not None:
+        out.append(Feature("InTargetArea"))
+    if layout.pickup:
+        out.append(Feature("Attached"))
+    return out + [Feature("Done"), Feature("TimeInState")]
+
+
+def gp_name(feature) -> str:
+    return feature.name + (f"_{feature.target}" if feature.target else "")

@@ -1,0 +1,59 @@
+"""The hfa problem as a plugin: robots of the foraging world run hierarchical finite-state
+automata; GP evolves the transition rules of a fixed skeleton (``evoforage evolve --problem
+hfa``); ``evoforage hfa simulate`` and ``evoforage hfa draw`` run and draw automata."""
+
+from __future__ import annotations
+
+from typing import Any
+
+from evoforage.argtypes import positive_int
+from evoforage.problems import ProblemPlugin
+from evoforage.problems.hfa.problem import PRESETS, HfaExperiment, HfaProblem, resolve_experiment
+
+
+class HfaPlugin(ProblemPlugin):
+    name = "hfa"
+    summary = "hierarchical finite-state automata in the foraging world (evolved transitions)"
+    direction = "max"
+    experiment_model = HfaExperiment
+    presets = PRESETS
+    default_preset = "quick"
+    label_names = ("automaton", "morphology", "task", "team_mode")
+    has_teams = True
+
+    def add_arguments(self, parser) -> None:
+        parser.add_argument("morphology", nargs="?",
+                            help="morphology YAML, or a shipped name (the automaton's features "
+                                 "must be ones its sensors give, e.g. 3T for the forager)")
+        parser.add_argument("--automaton", help="the skeleton: automaton YAML or a library "
+                                                "name (default forager)")
+        parser.add_argument("--task", help="small | medium | large | TASK.yaml (default small)")
+        parser.add_argument("--steps", type=positive_int, help="episode step limit (default: "
+                                                               "the preset's, else the task's)")
+        parser.add_argument("--robots", type=positive_int, help="robots per team (default: "
+                                                                "the preset's, else the task's)")
+        parser.add_argument("--teams", choices=["heterogeneous", "homogeneous"],
+                            help="team composition (default homogeneous)")
+        parser.add_argument("--selection", choices=["individual", "team"],
+                            help="level of selection (default individual)")
+
+    def resolve(self, config_file: str | None, options: dict[str, Any]) -> HfaExperiment:
+        return resolve_experiment(config_file, options, self.default_preset)
+
+    def labels(self, exp: HfaExperiment) -> dict[str, str]:
+        return {"automaton": exp.automaton_name, "morphology": exp.morphology_name,
+                "task": exp.task.name,
+                "team_mode": f"{exp.teams.composition}/{exp.teams.selection}"}
+
+    def title(self, exp: HfaExperiment) -> str:
+        return (f"automaton {exp.automaton_name}, {exp.morphology_name} on {exp.task.name}, "
+                f"{exp.teams.composition} teams, {exp.teams.selection} selection, "
+                f"seed {exp.seed}")
+
+    def make_problem(self, exp: HfaExperiment) -> HfaProblem:
+        return HfaProblem(exp)
+
+    def register_commands(self, subparsers) -> None:
+        from evoforage.problems.hfa.cli import register
+
+        register(subparsers)

@@ -1,0 +1,202 @@
+"""Evolving an automaton's transition rules: one GP tree per state of a fixed skeleton.
+
+The skeleton is an automaton file (default the library's ``forager``): its states and their
+behaviours (basic behaviours and sub-automata, which keep their own rules) are fixed; the
+root automaton's rules are replaced by one evolved tree per state (:mod:`primitives.hfa`),
+so evolution chooses when to switch. Fitness is the foraging fitness of a team running the
+automaton, with the foraging problem's teams (homogeneous by default here; heterogeneous
+teams and individual or team selection as in ``evolve``), evaluators and records: this
+problem *is* the foraging problem with another controller in the robots.
+"""
+
+from __future__ import annotations
+
+import hashlib
+import json
+from typing import Literal
+
+from pydantic import Field
+
+from evoforage.config import ConfigError, validate
+from evoforage.engine.trees import compile_tree, parse_tree
+from evoforage.problems import ExperimentBase, generic_overrides, load_experiment_file, merge_settings
+from evoforage.problems.foraging.config import (
+    TaskConfig, load_morphology, load_task, morphology_from_text, with_overrides,
+)
+from evoforage.problems.foraging.problem import ForagingProblem, Strict, TeamsConfig
+from evoforage.problems.hfa.automaton import (
+    Library, automaton_from_text, build_hierarchy, hierarchy_texts, load_automaton,
+)
+from evoforage.problems.hfa.controller import AutomatonController, check_morphology
+from evoforage.problems.hfa.features import SensorLayout, gp_features, gp_name
+from primitives.hfa import build_pset
+
+PRESETS: dict[str, dict] = {
+    # CI: seconds
+    "smoke": {"gp": {"population": 10, "generations": 2, "max_depth": 4, "init_min_depth": 1,
+                     "init_max_depth": 3},
+              "teams": {"shuffles": 1, "episodes": 1}, "steps": 200, "robots": 5},
+    "quick": {"gp": {"population": 60, "generations": 15, "max_depth": 5, "init_min_depth": 1,
+                     "init_max_depth": 3},
+              "teams": {"shuffles": 1, "episodes": 2}, "steps": 2000, "robots": 10},
+    # the foraging study's GP parameters and tasks
+    "paper": {"gp": {}, "teams": {}},
+}
+
+
+class HfaFile(Strict):
+    """An experiment file of the hfa problem: every field optional; flags override it."""
+
+    automaton: str | None = None
+    morphology: str | None = None
+    task: str | dict | None = None
+    preset: Literal["smoke", "quick", "paper"] | None = None
+    seed: int | None = Field(None, ge=0, le=2**63 - 1)
+    steps: int | None = Field(None, ge=1)
+    robots: int | None = Field(None, ge=1)
+    gp: dict = Field(default_factory=dict)
+    teams: dict = Field(default_factory=dict)
+    executor: dict = Field(default_factory=dict)
+
+
+class HfaExperiment(ExperimentBase):
+    """A resolved hfa experiment, self-contained: the skeleton and every sub-automaton's YAML
+    text, the morphology's text, the task."""
+
+    automaton_name: str
+    automata: dict[str, str]
+    morphology_name: str
+    morphology_yaml: str
+    task: TaskConfig
+    teams: TeamsConfig = Field(default_factory=lambda: TeamsConfig(composition="homogeneous"))
+
+
+def resolve_experiment(config_file: str | None, options: dict, default_preset: str
+                       ) -> HfaExperiment:
+    """Preset, then the experiment file, then the flags given."""
+    loaded = load_experiment_file(config_file)
+    file_data = validate(HfaFile, loaded.data, loaded).model_dump(exclude_none=True) \
+        if loaded else {}
+    preset = options.get("preset") or file_data.pop("preset", None) or default_preset
+    if preset not in PRESETS:
+        raise ConfigError("--preset", None, "preset", f"unknown preset {preset!r} (known: "
+                          f"{', '.join(PRESETS)})")
+    data = merge_settings(merge_settings({"teams": {"composition": "homogeneous"}},
+                                         PRESETS[preset]), file_data)
+    data = merge_settings(data, generic_overrides(options))
+    for key in ("automaton", "morphology", "task", "steps", "robots"):
+        if options.get(key) is not None:
+            data[key] = options[key]
+    teams = {k: options[f] for k, f in (("composition", "teams"), ("selection", "selection"))
+             if options.get(f)}
+    data["teams"] = merge_settings(data.get("teams", {}), teams)
+    if not data.get("morphology"):
+        raise ConfigError(loaded.source if loaded else "<command line>", None, "morphology",
+                          "a morphology is required")
+    morph = load_morphology(data["morphology"])
+    if not morph.has("pickup"):
+        raise ConfigError(morph.name, None, "sensors", "the morphology has no pickup sensor: "
+                          "its robots can collect nothing")
+    skeleton = load_automaton(data.get("automaton") or "forager")
+    nodes = build_hierarchy(skeleton)
+    check_morphology(nodes, SensorLayout.of(morph))
+    task_spec = data.get("task") or "small"
+    task = validate(TaskConfig, task_spec, loaded, ("task",)) if isinstance(task_spec, dict) \
+        else load_task(task_spec)
+    task = with_overrides(task, steps=data.get("steps"), robots=data.get("robots"))
+    return validate(HfaExperiment, {
+        "seed": data.get("seed", 1), "preset": preset, "gp": data.get("gp", {}),
+        "executor": data.get("executor", {}), "teams": data["teams"],
+        "automaton_name": skeleton.name, "automata": hierarchy_texts(nodes),
+        "morphology_name": morph.name, "morphology_yaml": morph.source_text,
+        "task": task.model_dump()}, loaded)
+
+
+def hierarchy_of(automaton_name: str, automata: dict[str, str]):
+    """The stored skeleton's hierarchy (every text from the run, none from the disk)."""
+    return build_hierarchy(automaton_from_text(automata[automaton_name], automaton_name),
+                           Library(automata))
+
+
+class HfaProblem(ForagingProblem):
+    """The foraging problem with automata in the robots: the foraging problem's teams, tasks
+    and credit (:class:`ForagingProblem`), one primitive set per skeleton state."""
+
+    name = "hfa"
+
+    def __init__(self, experiment: HfaExperiment):
+        self.experiment = experiment
+        self.morphology = morphology_from_text(experiment.morphology_yaml,
+                                               experiment.morphology_name)
+        nodes = hierarchy_of(experiment.automaton_name, experiment.automata)
+        features = gp_features(SensorLayout.of(self.morphology))
+        states = nodes[0].automaton.state_names
+        pset = build_pset([(gp_name(f), f.boolean) for f in features], states,
+                          max_depth=experiment.gp.max_depth)
+        self.psets = [pset] * len(states)
+        self.world_spec = {"task": experiment.task.model_dump(mode="json"),
+                           "morphology_yaml": experiment.morphology_yaml,
+                           "morphology_name": experiment.morphology_name,
+                           "automaton_name": experiment.automaton_name,
+                           "automata": experiment.automata,
+                           "max_depth": experiment.gp.max_depth}
+        self.evaluate = evaluate_team
+
+    def make_tasks(self, population, generation, rng) -> list[dict]:
+        """The foraging problem's teams and seeds; each member brings all its trees."""
+        tasks = super().make_tasks(population, generation, rng)
+        for task in tasks:
+            task["trees"] = [population[m].to_strings() for m in task["members"]]
+        return tasks
+
+
+# ------------------------------------------------------------------ worker side
+_WORLDS: dict[str, tuple] = {}
+
+
+def _world_for(spec: dict):
+    from evoforage.problems.foraging.world import ForagingWorld
+
+    key = hashlib.sha1(json.dumps(spec, sort_keys=True).encode()).hexdigest()
+    cached = _WORLDS.get(key)
+    if cached is None:
+        morph = morphology_from_text(spec["morphology_yaml"], spec["morphology_name"])
+        world = ForagingWorld(TaskConfig.model_validate(spec["task"]), morph)
+        nodes = hierarchy_of(spec["automaton_name"], spec["automata"])
+        layout = SensorLayout.of(morph)
+        features = gp_features(layout)
+        pset = build_pset([(gp_name(f), f.boolean) for f in features],
+                          nodes[0].automaton.state_names, max_depth=spec["max_depth"])
+        cached = _WORLDS[key] = (world, nodes, layout, features, pset, {})
+    return cached
+
+
+def transition_programs(trees: list[list[str]], pset, compiled: dict) -> list[list]:
+    """Each member's trees as functions (cached per tree text)."""
+    out = []
+    for member in trees:
+        fns = []
+        for text in member:
+            fn = compiled.get(text)
+            if fn is None:
+                if len(compiled) > 20_000:
+                    compiled.clear()
+                fn = compiled[text] = compile_tree(parse_tree(text, pset), pset)
+            fns.append(fn)
+        out.append(fns)
+    return out
+
+
+def evaluate_team(task: dict) -> dict:
+    """One episode of one team of automata; plain data in and out."""
+    world, nodes, layout, features, pset, compiled = _world_for(task["world"])
+    programs = transition_programs(task["trees"], pset, compiled)
+    n = world.n_robots
+    if len(programs) > 1:  # a heterogeneous team: members over the robots
+        programs = [programs[i % len(programs)] for i in range(n)]
+    controller = AutomatonController(nodes, layout, root_transitions=programs,
+                                     gp_features=features)
+    result = world.run_episode(controller, seed=task["seed"])
+    return {"team_fitness": result.team_fitness, "individual_fitness": result.individual_fitness,
+            "collected": result.collected, "knocked_out": result.knocked_out,
+            "steps": result.steps, "finished": result.finished}

@@ -1,0 +1,45 @@
+"""`evoforage hfa simulate`, `evoforage hfa draw` and `evoforage evolve --problem hfa`."""
+
+import json
+
+import matplotlib.image as mpimg
+
+from evoforage.cli import main
+
+
+def test_simulate_json_has_the_simulate_keys_and_time_in_each_state(with_hfa, capsys):
+    assert main(["hfa", "simulate", "forager", "3T", "--steps", "300", "--robots", "5",
+                 "--json"]) == 0
+    out = json.loads(capsys.readouterr().out)
+    assert {"seed", "steps", "finished", "team_fitness", "individual_fitness", "collected",
+            "knocked_out", "morphology", "task", "controller", "events"} <= set(out)
+    assert out["controller"] == "hfa:forager" and out["steps"] == 300
+    times = out["time_in_state"]
+    assert set(times) >= {"search", "approach", "grab", "release", "search/drift",
+                          "approach/ahead", "approach/done"}
+    assert 0 < sum(v for k, v in times.items() if "/" not in k) <= 5 * 300
+    assert sum(v for k, v in times.items() if k.startswith("search/")) == times["search"]
+
+
+def test_simulate_refuses_a_morphology_without_the_features(with_hfa, capsys):
+    assert main(["hfa", "simulate", "forager", "3U", "--steps", "10"]) == 2
+    err = capsys.readouterr().err
+    assert "forager.yaml:" in err and "CanSee(resource) needs a typed sensor" in err
+    assert "Traceback" not in err
+    assert main(["hfa", "simulate", "nosuch", "3T"]) == 2
+
+
+def test_draw_writes_a_png(with_hfa, tmp_path, capsys):
+    out = tmp_path / "forager.png"
+    assert main(["hfa", "draw", "forager", "-o", str(out)]) == 0
+    assert "forager, wander, goto" in capsys.readouterr().out
+    image = mpimg.imread(out)
+    assert image.shape[0] > 500 and image.shape[1] > 1000
+    assert main(["hfa", "draw", "forager", "-o", str(tmp_path / "x.svg")]) == 2
+
+
+def test_simulate_renders_an_episode(with_hfa, tmp_path):
+    out = tmp_path / "last.png"
+    assert main(["hfa", "simulate", "forager_wait", "8T", "--steps", "50", "--robots", "4",
+                 "--render", str(out)]) == 0
+    assert out.stat().st_size > 10_000

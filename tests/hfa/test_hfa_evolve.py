@@ -1,0 +1,63 @@
+"""Evolving transition rules: the primitive set, and a smoke run through the engine and store."""
+
+import json
+import math
+
+import numpy as np
+
+from evoforage.engine.trees import compile_tree, parse_tree
+from primitives.hfa import build_pset
+
+
+def test_a_transition_tree_returns_a_state_index():
+    pset = build_pset([("CanSee_resource", True), ("DistanceTo_resource", False),
+                       ("Done", True)], ["search", "approach", "grab"], max_depth=5)
+    tree = parse_tree("IF_State(AND(CanSee_resource, LT(DistanceTo_resource, 0.25)), S_grab, "
+                      "IF_State(NOT(Done), S_approach, S_search))", pset)
+    fn = compile_tree(tree, pset)
+    assert fn(True, 0.2, False) == 2.0
+    assert fn(True, 0.3, False) == 1.0
+    assert fn(False, 0.2, True) == 0.0
+
+
+def test_smoke_evolve_into_a_store(tmp_path):
+    from evoforage.driver import create_run, evolve_into_store
+    from evoforage.engine.evaluators import SerialExecutor
+    from evoforage.problems.hfa.plugin import HfaPlugin
+    from evoforage.store.db import RunStore
+
+    plugin = HfaPlugin()
+    exp = plugin.resolve(None, {"preset": "smoke", "morphology": "3T", "task": "small"})
+    assert exp.teams.composition == "homogeneous" and set(exp.automata) == {
+        "forager", "wander", "goto"}
+    problem = plugin.make_problem(exp)
+    assert len(problem.psets) == 4  # one tree per state of the forager skeleton
+    store = RunStore(tmp_path / "runs.db")
+    run_id = create_run(store, plugin, exp)
+    summary = evolve_into_store(problem, exp.gp, store, run_id, SerialExecutor(), seed=exp.seed)
+    assert summary.status == "finished" and summary.generations_done == exp.gp.generations
+    assert summary.best_team_fitness is not None and not math.isnan(summary.best_team_fitness)
+    stored = store.individuals(run_id, exp.gp.generations - 1)
+    text = next(iter(stored.values()))
+    trees = plugin.stored_trees(plugin.from_stored(store.run(run_id)["config"]), text, "test")
+    assert len(trees) == 4 and len(json.loads(text)) == 4
+    # the stored run is self-contained: the same evaluation again gives the same fitness
+    from evoforage.problems.hfa.problem import evaluate_team
+
+    task = problem.make_tasks([type("I", (), {"to_strings": lambda self: json.loads(text)})()],
+                              0, np.random.default_rng(0))[0]
+    assert evaluate_team(task) == evaluate_team(task)
+
+
+def test_evolve_from_the_command_line(with_hfa, tmp_path, capsys):
+    from evoforage.cli import main
+
+    db = tmp_path / "runs.db"
+    assert main(["evolve", "--problem", "hfa", "3T", "--preset", "smoke", "--db", str(db),
+                 "--quiet", "--json", "--teams", "heterogeneous"]) == 0
+    out = capsys.readouterr().out
+    summary = json.loads(out[out.index("{"):])
+    assert summary["status"] == "finished"
+    assert main(["evolve", "--problem", "hfa", "3U", "--preset", "smoke", "--db", str(db),
+                 "--quiet"]) == 2
+    assert "needs a typed sensor" in capsys.readouterr().err
