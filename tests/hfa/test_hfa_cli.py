@@ -43,3 +43,9 @@ def test_simulate_renders_an_episode(with_hfa, tmp_path):
     assert main(["hfa", "simulate", "forager_wait", "8T", "--steps", "50", "--robots", "4",
                  "--render", str(out)]) == 0
     assert out.stat().st_size > 10_000
+
+
+def test_every_hfa_flag_has_a_help_line_with_its_default(with_hfa):
+    from tests.test_help import test_every_flag_has_a_help_line_with_its_default as check
+
+    check()
