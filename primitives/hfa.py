@@ -15,6 +15,12 @@ literals), ``AND``, ``OR``, ``NOT`` and ``IF_State`` (Flag, State, State). Termi
 
 from __future__ import annotations
 
+import numba
+import numba.extending
+
+from evoforage.engine.interpreter import (
+    FIRST_PRIMITIVE_OP, TreeEncoder, TreeInterpreter, UnsupportedPrimitive, make_kernel,
+)
 from evoforage.engine.psets import TypedPrimitiveSet
 
 
@@ -28,10 +34,12 @@ class Threshold: ...
 THRESHOLDS = (0.0, 0.1, 0.25, 0.5, 1.0, 1.5, 2.0, 5.0, 10.0, 20.0, 50.0)
 
 
+@numba.extending.register_jitable
 def less_than(a, b):
     return a < b
 
 
+@numba.extending.register_jitable
 def greater_than(a, b):
     return a > b
 
@@ -71,4 +79,79 @@ def build_pset(features: list[tuple[str, bool]], states: list[str],
     if has_number:
         for v in THRESHOLDS:
             pset.add_terminal(v, Threshold, repr(v))
+    pset.interpreter = INTERPRETER
     return pset.finalize(max_depth)
+
+
+# ============================================================================ interpreter
+# Opcodes for the engine's tree interpreter (evoforage.engine.interpreter): a feature input
+# is one float (Flags 1.0 / 0.0), a comparison takes its threshold as an operand, IF_State
+# is the engine's jump. The operations compute what the Python functions above compute.
+OP_FEATURE = FIRST_PRIMITIVE_OP      # push inputs[a, 0]
+OP_LT_C = FIRST_PRIMITIVE_OP + 1     # x -> x < f0
+OP_GT_C = FIRST_PRIMITIVE_OP + 2     # x -> x > f0
+OP_AND = FIRST_PRIMITIVE_OP + 3      # pop b; a -> a and b
+OP_OR = FIRST_PRIMITIVE_OP + 4       # pop b; a -> a or b
+OP_NOT = FIRST_PRIMITIVE_OP + 5      # a -> not a
+
+_PRIMITIVE_OPS = {"LT": (less_than, OP_LT_C, 2), "GT": (greater_than, OP_GT_C, 2),
+                  "AND": (both, OP_AND, 2), "OR": (either, OP_OR, 2), "NOT": (negate, OP_NOT, 1)}
+
+
+class HfaEncoder(TreeEncoder):
+    """Encodes a transition tree of :func:`build_pset`'s set (a State, one float)."""
+
+    value_width = 1
+    root_type = State
+    if_function = staticmethod(if_then_else)
+    op_names = {OP_FEATURE: "FEATURE", OP_LT_C: "LT_C", OP_GT_C: "GT_C", OP_AND: "AND",
+                OP_OR: "OR", OP_NOT: "NOT"}
+
+    def known(self, node) -> int:
+        entry = _PRIMITIVE_OPS.get(node.name)
+        if entry is None or self.context.get(node.name) is not entry[0] or node.arity != entry[2]:
+            raise UnsupportedPrimitive(f"primitive {node.name!r} is not known to the interpreter")
+        return entry[1]
+
+    def scalar_input(self, node, k):
+        self.emit(OP_FEATURE, k, push=1)
+
+    def primitive(self, node, children):
+        op = self.known(node)
+        if op in (OP_LT_C, OP_GT_C):
+            lit = self.literal_of(children[1])
+            if lit is None:
+                raise UnsupportedPrimitive(f"{node.name} of two non-literals")
+            self.visit(children[0])
+            self.emit(op, 0, lit)
+            return
+        for child in children:
+            self.visit(child)
+        self.emit(op, push=1 - len(children))
+
+
+@numba.njit(inline="always")
+def _apply_op(op, a, j, prog, code, sp, inputs, i):
+    if op == OP_FEATURE:
+        prog[sp, 0] = inputs[i, a, 0]
+        return sp + 1, False
+    if op == OP_LT_C:
+        prog[sp - 1, 0] = 1.0 if less_than(prog[sp - 1, 0], prog[j, 2]) else 0.0
+        return sp, False
+    if op == OP_GT_C:
+        prog[sp - 1, 0] = 1.0 if greater_than(prog[sp - 1, 0], prog[j, 2]) else 0.0
+        return sp, False
+    if op == OP_AND:
+        prog[sp - 2, 0] = 1.0 if (prog[sp - 2, 0] != 0.0 and prog[sp - 1, 0] != 0.0) else 0.0
+        return sp - 1, False
+    if op == OP_OR:
+        prog[sp - 2, 0] = 1.0 if (prog[sp - 2, 0] != 0.0 or prog[sp - 1, 0] != 0.0) else 0.0
+        return sp - 1, False
+    if op == OP_NOT:
+        prog[sp - 1, 0] = 0.0 if prog[sp - 1, 0] != 0.0 else 1.0
+        return sp, False
+    raise ValueError("bad opcode")
+
+
+#: the hfa set's interpreter (:func:`build_pset` sets it as ``pset.interpreter``)
+INTERPRETER = TreeInterpreter(HfaEncoder, make_kernel("hfa", _apply_op, 1, 1))

@@ -61,3 +61,29 @@ def test_evolve_from_the_command_line(with_hfa, tmp_path, capsys):
     assert main(["evolve", "--problem", "hfa", "3U", "--preset", "smoke", "--db", str(db),
                  "--quiet"]) == 2
     assert "needs a typed sensor" in capsys.readouterr().err
+
+
+def test_the_interpreter_gives_what_the_closures_give():
+    from evoforage.engine.trees import generate, ramped_half_and_half
+
+    names = [("CanSee_resource", True), ("DistanceTo_resource", False), ("Done", True),
+             ("TimeInState", False), ("Attached", True)]
+    pset = build_pset(names, ["a", "b", "c"], max_depth=6)
+    rng = np.random.default_rng(3)
+    trees = ramped_half_and_half(pset, rng, 80, 1, 6) + [generate(pset, rng, 6, "full")
+                                                         for _ in range(20)]
+    programs = pset.interpreter.compile_programs(trees, pset)
+    closures = [compile_tree(t, pset) for t in trees]
+    n = len(trees)
+    data = np.random.default_rng(4)
+    for _ in range(5):
+        inputs = np.zeros((n, len(names), 1))
+        for k, (_, boolean) in enumerate(names):
+            inputs[:, k, 0] = (data.random(n) < 0.5) if boolean else \
+                data.choice([0.0, 0.1, 0.25, 0.3, 1.0, 7.0, 20.0, 60.0], n)
+        out = np.full((n, 1), -1.0)
+        pset.interpreter.evaluate_programs(programs, np.arange(n), inputs, np.ones(n, bool),
+                                           np.zeros(0), out)
+        for i in range(n):
+            args = [bool(v) if b else float(v) for v, (_, b) in zip(inputs[i, :, 0], names)]
+            assert out[i, 0] == closures[i](*args), str(trees[i])

@@ -95,9 +95,15 @@ class AutomatonController:
     """
 
     def __init__(self, nodes: list[Node], layout: SensorLayout,
-                 root_transitions: list[list] | None = None, gp_features: list | None = None):
+                 root_transitions: list[list] | None = None, gp_features: list | None = None,
+                 root_programs=None):
         self.nodes = nodes
         self.layout = layout
+        #: the root transitions as the tree interpreter's linked programs (member m's tree of
+        #: state s is program m * states + s), for the compiled kernel; None: Python only
+        self.root_programs = root_programs
+        self.first = np.cumsum([0] + [len(nd.behaviours) for nd in nodes])
+        self.tables = None
         self.paths = state_paths(nodes)
         self._order = []  # (node, state) depth first: a state, then its sub-automaton's
 
@@ -123,12 +129,37 @@ class AutomatonController:
         self.carried = np.zeros(n, dtype=bool)
         self.turn = np.zeros(n)
         self.drives = np.zeros((n, 2))
-        self.counts = [np.zeros(len(nd.behaviours), dtype=np.int64) for nd in self.nodes]
+        self.counts = np.zeros(self.first[-1], dtype=np.int64)  # per state, all nodes
 
     @property
     def time_in_state(self) -> dict[str, int]:
         """Robot-steps per state path, depth first (``approach``, ``approach/ahead``, ...)."""
-        return {self.paths[n][s]: int(self.counts[n][s]) for n, s in self._order}
+        return {self.paths[n][s]: int(self.counts[self.first[n] + s]) for n, s in self._order}
+
+    def compiled_kernel(self):
+        """The automaton as the compiled loop's controller kernel (:mod:`.compiled`), on the
+        same state arrays as :meth:`act`; None when evolved root transitions come without
+        their interpreter programs."""
+        from evoforage.engine.interpreter import UniformStream
+        from evoforage.problems.foraging.compiled_episode import CompiledControl
+        from evoforage.problems.hfa.compiled import STEP, encode, feature_code, gp_tuple, table_tuple
+
+        if self.root_transitions is not None and self.root_programs is None:
+            return None
+        if self.tables is None:
+            self.tables = table_tuple(encode(self.nodes, self.layout, len(self.layout.readings)))
+        n = self.current.shape[0]
+        if self.root_transitions is not None:
+            gp = gp_tuple(n, self.root_programs, len(self.nodes[0].behaviours),
+                          [feature_code(f, self.layout) for f in self.gp_features],
+                          len(self.root_transitions))
+        else:
+            gp = gp_tuple(n)
+        state = (self.tables, self.current, self.time, self.done, self.carried, self.turn,
+                 self.counts, np.zeros(64), np.zeros(len(self.nodes) + 1, dtype=np.int64), gp)
+        self.stream = UniformStream(self.rng)
+        # one basic behaviour per robot and step, Wander drawing at most two uniforms
+        return CompiledControl(STEP, state, self.drives, self.stream, 2 * n)
 
     def act(self, inputs, controlled):
         drives = self.drives
@@ -202,7 +233,7 @@ class AutomatonController:
                 self.done[i, child] = False
         behaviour = node.behaviours[s]
         self.done[i, n] = behaviour is not None and behaviour.name == "Done"
-        self.counts[n][s] += 1
+        self.counts[self.first[n] + s] += 1
         if behaviour is None:
             out = self._step(i, node.children[s], row, cache)
         else:
