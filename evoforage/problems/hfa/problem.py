@@ -167,7 +167,7 @@ def _world_for(spec: dict):
         features = gp_features(layout)
         pset = build_pset([(gp_name(f), f.boolean) for f in features],
                           nodes[0].automaton.state_names, max_depth=spec["max_depth"])
-        cached = _WORLDS[key] = (world, nodes, layout, features, pset, {})
+        cached = _WORLDS[key] = (world, nodes, layout, features, pset, {}, {})
     return cached
 
 
@@ -187,15 +187,36 @@ def transition_programs(trees: list[list[str]], pset, compiled: dict) -> list[li
     return out
 
 
-def evaluate_team(task: dict) -> dict:
-    """One episode of one team of automata; plain data in and out."""
-    world, nodes, layout, features, pset, compiled = _world_for(task["world"])
-    programs = transition_programs(task["trees"], pset, compiled)
+def linked_programs(trees: list[list[str]], pset, encoded: dict):
+    """Every member's trees as the interpreter's programs, member-major (member m's tree of
+    state s is program m * states + s); encodings cached per tree text."""
+    from evoforage.engine.interpreter import link_programs
+
+    rows = []
+    for member in trees:
+        for text in member:
+            enc = encoded.get(text)
+            if enc is None:
+                if len(encoded) > 20_000:
+                    encoded.clear()
+                enc = encoded[text] = pset.interpreter.encode_tree(parse_tree(text, pset), pset)
+            rows.append(enc)
+    return link_programs(rows, len(pset.input_names))
+
+
+def evaluate_team(task: dict, compiled: bool = True) -> dict:
+    """One episode of one team of automata; plain data in and out. The episode runs in the
+    compiled loop (``compiled``), or through the Python reference: the same episode."""
+    world, nodes, layout, features, pset, closures, encoded = _world_for(task["world"])
     n = world.n_robots
-    if len(programs) > 1:  # a heterogeneous team: members over the robots
-        programs = [programs[i % len(programs)] for i in range(n)]
+    trees = task["trees"]
+    if len(trees) > 1:  # a heterogeneous team: members over the robots
+        trees = [trees[i % len(trees)] for i in range(n)]
+    programs = transition_programs(trees, pset, closures)
     controller = AutomatonController(nodes, layout, root_transitions=programs,
-                                     gp_features=features)
+                                     gp_features=features,
+                                     root_programs=linked_programs(trees, pset, encoded)
+                                     if compiled else None)
     result = world.run_episode(controller, seed=task["seed"])
     return {"team_fitness": result.team_fitness, "individual_fitness": result.individual_fitness,
             "collected": result.collected, "knocked_out": result.knocked_out,
