@@ -49,3 +49,11 @@ def test_every_hfa_flag_has_a_help_line_with_its_default(with_hfa):
     from tests.test_help import test_every_flag_has_a_help_line_with_its_default as check
 
     check()
+
+
+def test_bench_measures_the_automaton_against_random_trees(with_hfa, capsys):
+    assert main(["hfa", "bench", "--steps", "200", "--robots", "10", "--json"]) == 0
+    out = json.loads(capsys.readouterr().out)
+    assert out["automaton"] == "forager" and out["steps"] == 200
+    assert out["episode_us_per_step"] > 0 and out["gp_episode_us_per_step"] > 0
+    assert abs(out["ratio_to_gp"] - out["episode_us_per_step"] / out["gp_episode_us_per_step"]) < 1e-9

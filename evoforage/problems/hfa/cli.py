@@ -176,6 +176,47 @@ def cmd_draw(args) -> int:
     return 0
 
 
+def bench_automaton(automaton: str = "forager", morphology: str = "3T", task: str = "medium",
+                    robots: int = 20, steps: int | None = None, seed: int = 1) -> dict:
+    """``episode_us_per_step`` of the automaton and of random GP trees (the figure of
+    ``evoforage bench``) in one run, same world and seed, and their ratio."""
+    from evoforage.bench import _world_and_team, episode_us_per_step
+    from evoforage.problems.foraging.config import load_task
+    from evoforage.problems.hfa.controller import AutomatonController
+
+    steps = steps or load_task(task).steps
+    world, trees, morph, _ = _world_and_team(morphology, task, robots, steps, seed)
+    nodes, layout = load_for(automaton, morph)
+    gp = episode_us_per_step(world, trees, seed)
+    hfa = episode_us_per_step(world, AutomatonController(nodes, layout), seed)
+    return {"automaton": nodes[0].automaton.name, "morphology": morph.name, "task": task,
+            "robots": robots, "steps": steps, "episode_us_per_step": hfa,
+            "gp_episode_us_per_step": gp, "ratio_to_gp": hfa / gp}
+
+
+BENCH_TARGET = 1.3  # the automaton within 1.3 x the random GP trees' step cost
+
+
+def cmd_bench(args) -> int:
+    from evoforage.problems.foraging.config import load_morphology
+    from evoforage.progress import print_json
+
+    load_morphology(args.morphology)
+    out = bench_automaton(args.automaton, args.morphology, args.task, args.robots, args.steps,
+                          args.seed)
+    if args.json:
+        print_json(out)
+        return 0
+    print(f"hfa bench: {out['automaton']} on {args.morphology}/{args.task}, {args.robots} robots, "
+          f"{out['steps']}-step episodes")
+    print(f"  episode_us_per_step      {out['episode_us_per_step']:10.2f}")
+    print(f"  gp_episode_us_per_step   {out['gp_episode_us_per_step']:10.2f}")
+    ok = out["ratio_to_gp"] <= BENCH_TARGET
+    print(f"  ratio_to_gp              {out['ratio_to_gp']:10.2f}   (target <= {BENCH_TARGET}: "
+          f"{'met' if ok else 'MISSED'})")
+    return 0
+
+
 def register(subparsers) -> None:
     sim = subparsers.add_parser("simulate", help="run one foraging episode with every robot "
                                                  "running an automaton")
@@ -194,3 +235,14 @@ def register(subparsers) -> None:
     draw.add_argument("automaton", help="automaton YAML, or a library name")
     draw.add_argument("-o", "--output", required=True, help="the PNG to write")
     draw.set_defaults(func=cmd_draw)
+    bench = subparsers.add_parser("bench", help="episode cost of an automaton against random GP "
+                                                "trees, in one run")
+    bench.add_argument("--automaton", default="forager", help="automaton (default forager)")
+    bench.add_argument("--morphology", default="3T", help="morphology (default 3T)")
+    bench.add_argument("--task", default="medium", help="task (default medium)")
+    bench.add_argument("--robots", type=positive_int, default=20, help="robots (default 20)")
+    bench.add_argument("--steps", type=positive_int,
+                       help="steps per episode (default: the task's step limit)")
+    bench.add_argument("--seed", type=seed_type, default=1, help="episode seed (default 1)")
+    bench.add_argument("--json", action="store_true", help="print one JSON object")
+    bench.set_defaults(func=cmd_bench)
