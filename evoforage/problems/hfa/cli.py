@@ -217,6 +217,73 @@ def cmd_bench(args) -> int:
     return 0
 
 
+def cmd_demo(args) -> int:
+    import json
+
+    import numpy as np
+
+    from evoforage.problems.foraging.config import load_morphology, load_task, with_overrides
+    from evoforage.problems.foraging.world import ForagingWorld
+    from evoforage.problems.hfa.features import gp_features
+    from evoforage.problems.hfa.learn import demonstrate, sample_file
+
+    if not 0.0 <= args.keep <= 1.0 or not 0.0 <= args.noise <= 1.0:
+        raise ConfigError("--keep/--noise", None, "", "must be between 0 and 1")
+    morph = load_morphology(args.morphology)
+    nodes, layout = load_for(args.automaton, morph)
+    task = with_overrides(load_task(args.task or "small"), steps=args.steps, robots=args.robots)
+    features = gp_features(layout)
+    seeds = list(range(args.seed, args.seed + args.episodes))
+    samples = demonstrate(nodes, layout, ForagingWorld(task, morph), seeds, args.keep,
+                          args.noise, np.random.default_rng([args.seed, 7]), features)
+    data = sample_file(nodes, features, samples, {
+        "morphology": morph.name, "task": task.name, "episodes": seeds, "keep": args.keep,
+        "noise": args.noise})
+    try:
+        Path(args.output).parent.mkdir(parents=True, exist_ok=True)
+        Path(args.output).write_text(json.dumps(data))
+    except OSError as err:
+        raise ConfigError("-o", None, "", f"cannot write {args.output}: {err.strerror}") from None
+    switches = sum(1 for s, _, t in samples if s != t)
+    print(f"{len(samples)} samples ({switches} switches) of {nodes[0].automaton.name} on "
+          f"{morph.name}/{task.name}, {len(seeds)} episodes, to {args.output}")
+    return 0
+
+
+def cmd_learn(args) -> int:
+    import numpy as np
+
+    from evoforage.problems.hfa.automaton import automaton_from_text
+    from evoforage.problems.hfa.learn import learn_tree, learned_yaml, load_samples
+    from evoforage.progress import print_json
+
+    data = load_samples(args.samples)
+    if args.limit is not None and args.limit < len(data["samples"]):
+        pick = np.random.default_rng([args.seed, 3]).permutation(len(data["samples"]))
+        data = {**data, "samples": [data["samples"][k] for k in sorted(pick[:args.limit])]}
+    if not data["samples"]:
+        raise ConfigError(args.samples, None, "samples", "no samples to learn from")
+    result = learn_tree(data, args.max_depth, args.seed, args.test_fraction)
+    name = args.name or Path(args.output).stem
+    text = learned_yaml(data, result, name)
+    automaton_from_text(text, name)  # what is written loads
+    try:
+        Path(args.output).parent.mkdir(parents=True, exist_ok=True)
+        Path(args.output).write_text(text)
+    except OSError as err:
+        raise ConfigError("-o", None, "", f"cannot write {args.output}: {err.strerror}") from None
+    summary = {"output": args.output, "samples": len(data["samples"]), "train": result["train"],
+               "test": result["test"], "accuracy": result["accuracy"],
+               "states": [data["states"][s] for s in result["used"]]}
+    if args.json:
+        print_json(summary)
+    else:
+        acc = "n/a" if result["accuracy"] is None else f"{result['accuracy']:.3f}"
+        print(f"learned {name} from {result['train']} samples (held-out {result['test']}, "
+              f"accuracy {acc}); states {', '.join(summary['states'])}; wrote {args.output}")
+    return 0
+
+
 def register(subparsers) -> None:
     sim = subparsers.add_parser("simulate", help="run one foraging episode with every robot "
                                                  "running an automaton")
@@ -246,3 +313,35 @@ def register(subparsers) -> None:
     bench.add_argument("--seed", type=seed_type, default=1, help="episode seed (default 1)")
     bench.add_argument("--json", action="store_true", help="print one JSON object")
     bench.set_defaults(func=cmd_bench)
+    demo = subparsers.add_parser("demo", help="log a demonstrator automaton's transitions as "
+                                              "samples [state, features, next state]")
+    demo.add_argument("automaton", help="the demonstrator: automaton YAML or a library name")
+    demo.add_argument("morphology", help="morphology YAML, or a shipped name (e.g. 3T)")
+    demo.add_argument("-o", "--output", required=True, help="the samples file (JSON) to write")
+    demo.add_argument("--task", help="small | medium | large | TASK.yaml (default small)")
+    demo.add_argument("--steps", type=positive_int, help="step limit (default: the task's)")
+    demo.add_argument("--robots", type=positive_int, help="robots (default: the task's)")
+    demo.add_argument("--episodes", type=positive_int, default=1,
+                      help="episodes, seeds SEED.. (default 1)")
+    demo.add_argument("--seed", type=seed_type, default=1, help="first episode seed, and the "
+                                                                "sampling's (default 1)")
+    demo.add_argument("--keep", type=float, default=0.02, help="probability of logging a step "
+                                                               "without a switch (default 0.02)")
+    demo.add_argument("--noise", type=float, default=0.0, help="probability that a switch goes "
+                                                               "to a wrong state (default 0)")
+    demo.set_defaults(func=cmd_demo)
+    learn = subparsers.add_parser("learn", help="learn each state's transitions from samples "
+                                                "(decision trees) and write the automaton")
+    learn.add_argument("samples", help="a samples file of `hfa demo`")
+    learn.add_argument("-o", "--output", required=True, help="the automaton YAML to write")
+    learn.add_argument("--name", help="the learned automaton's name (default: the file's stem)")
+    learn.add_argument("--max-depth", type=positive_int, default=3,
+                       help="depth of each decision tree (default 3)")
+    learn.add_argument("--limit", type=positive_int, help="learn from a random N of the "
+                                                          "samples (default: all)")
+    learn.add_argument("--test-fraction", type=float, default=0.3,
+                       help="fraction held out for the accuracy (default 0.3)")
+    learn.add_argument("--seed", type=seed_type, default=1, help="seed of the split and the "
+                                                                 "trees (default 1)")
+    learn.add_argument("--json", action="store_true", help="print one JSON object")
+    learn.set_defaults(func=cmd_learn)
