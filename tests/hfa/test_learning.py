@@ -91,3 +91,29 @@ def test_bad_samples_are_refused(with_hfa, tmp_path, capsys):
     assert main(["hfa", "demo", "forager", "3T", "-o", str(tmp_path / "s.json"),
                  "--noise", "2"]) == 2
     assert "Traceback" not in capsys.readouterr().err
+
+
+def test_the_gp_learner_fits_the_known_rule():
+    from evoforage.problems.hfa.learn import fit_gp, learn
+
+    data = known_samples()
+    result = learn(data, fit_gp(60, 20, 4, seed=2), 2, 0.3)
+    assert result["accuracy"] == 1.0
+    auto = automaton_from_text(learned_yaml(data, result, "gp_learned", "GP"), "gp_learned")
+    for d in np.round(np.arange(0, 1.0001, 0.01), 2):
+        for attached in (0.0, 1.0):
+            values = {"DistanceTo_resource": float(d), "Attached": attached}
+            got = next((auto.index(r.target) for r in auto.states["near"].rules
+                        if holds(r.condition, values)), 0)
+            assert got == (2 if attached else (1 if d > 0.5 else 0)), (d, attached)
+
+
+def test_learn_with_gp_from_the_command_line(with_hfa, tmp_path, capsys):
+    samples = tmp_path / "s.json"
+    samples.write_text(json.dumps(known_samples(60)))
+    out = tmp_path / "gp.yaml"
+    assert main(["hfa", "learn", str(samples), "-o", str(out), "--learner", "gp",
+                 "--population", "30", "--generations", "5", "--json"]) == 0
+    summary = json.loads(capsys.readouterr().out)
+    assert summary["learner"] == "gp" and summary["samples"] == 80
+    assert automaton_from_text(out.read_text(), "gp").state_names[0] == "near"

@@ -254,7 +254,7 @@ def cmd_learn(args) -> int:
     import numpy as np
 
     from evoforage.problems.hfa.automaton import automaton_from_text
-    from evoforage.problems.hfa.learn import learn_tree, learned_yaml, load_samples
+    from evoforage.problems.hfa.learn import fit_gp, fit_tree, learn, learned_yaml, load_samples
     from evoforage.progress import print_json
 
     data = load_samples(args.samples)
@@ -263,16 +263,22 @@ def cmd_learn(args) -> int:
         data = {**data, "samples": [data["samples"][k] for k in sorted(pick[:args.limit])]}
     if not data["samples"]:
         raise ConfigError(args.samples, None, "samples", "no samples to learn from")
-    result = learn_tree(data, args.max_depth, args.seed, args.test_fraction)
+    if not 0.0 <= args.test_fraction < 1.0:
+        raise ConfigError("--test-fraction", None, "", "must be in [0, 1)")
+    if args.learner == "tree":
+        fit = fit_tree(args.max_depth, args.seed)
+    else:
+        fit = fit_gp(args.population, args.generations, args.max_depth, args.seed)
+    result = learn(data, fit, args.seed, args.test_fraction)
     name = args.name or Path(args.output).stem
-    text = learned_yaml(data, result, name)
+    text = learned_yaml(data, result, name, "decision trees" if args.learner == "tree" else "GP")
     automaton_from_text(text, name)  # what is written loads
     try:
         Path(args.output).parent.mkdir(parents=True, exist_ok=True)
         Path(args.output).write_text(text)
     except OSError as err:
         raise ConfigError("-o", None, "", f"cannot write {args.output}: {err.strerror}") from None
-    summary = {"output": args.output, "samples": len(data["samples"]), "train": result["train"],
+    summary = {"output": args.output, "learner": args.learner, "samples": len(data["samples"]), "train": result["train"],
                "test": result["test"], "accuracy": result["accuracy"],
                "states": [data["states"][s] for s in result["used"]]}
     if args.json:
@@ -335,8 +341,14 @@ def register(subparsers) -> None:
     learn.add_argument("samples", help="a samples file of `hfa demo`")
     learn.add_argument("-o", "--output", required=True, help="the automaton YAML to write")
     learn.add_argument("--name", help="the learned automaton's name (default: the file's stem)")
+    learn.add_argument("--learner", choices=["tree", "gp"], default="tree",
+                       help="decision trees or the GP engine (default tree)")
     learn.add_argument("--max-depth", type=positive_int, default=3,
-                       help="depth of each decision tree (default 3)")
+                       help="depth of each decision tree or GP tree (default 3)")
+    learn.add_argument("--population", type=positive_int, default=100,
+                       help="GP population per state (default 100)")
+    learn.add_argument("--generations", type=positive_int, default=20,
+                       help="GP generations per state (default 20)")
     learn.add_argument("--limit", type=positive_int, help="learn from a random N of the "
                                                           "samples (default: all)")
     learn.add_argument("--test-fraction", type=float, default=0.3,

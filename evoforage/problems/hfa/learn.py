@@ -9,11 +9,13 @@ instead (a trainer's mistake): the robot makes it and the sample records it. Sub
 are trained on their own (train ``wander`` and ``goto`` first, then the forager on top):
 only the root's transitions are logged.
 
-**Learning** (:func:`learn_tree`). For each state, the samples ``f -> s'`` starting there are
-a classification task; a decision tree (scikit-learn, seeded) is fitted and written as rules:
-one ``if`` per leaf predicting another state, the conjunction of its path's tests
-(``DistanceTo(resource) <= 0.3``; a boolean feature's ``<= 0.5`` is ``not F``). A leaf
-predicting ``s`` itself needs no rule (a state stays when no rule holds). States never seen
+**Learning** (:func:`learn`). For each state, the samples ``f -> s'`` starting there are
+a classification task, for (a) a decision tree (scikit-learn, seeded), written as rules: one
+``if`` per leaf predicting another state, the conjunction of its path's tests
+(``DistanceTo(resource) <= 0.3``; a boolean feature's ``<= 0.5`` is ``not F``); or (b) the
+GP engine evolving a transition tree of :mod:`primitives.hfa` (fitness: samples classified
+right, parsimony as tie-break), one rule per path to another state. A leaf predicting ``s``
+itself needs no rule (a state stays when no rule holds). States never seen
 in the samples are removed. The learned automaton keeps the skeleton's behaviours, is
 written as YAML and loads like any other (``hfa simulate``, or as a library sub-automaton).
 """
@@ -112,14 +114,130 @@ def tree_rules(model, features: list[str], boolean: list[bool], state: int,
     return rules
 
 
-def learn_tree(data: dict, max_depth: int, seed: int, test_fraction: float) -> dict:
-    """Per-state decision trees from the samples; returns the learned rules, the states
-    kept, and the accuracy of the written rules on the held-out fraction (drawn with the
-    seeded generator)."""
+def fit_tree(max_depth: int, seed: int):
+    """A per-state learner: a decision tree (scikit-learn) written as rules."""
     from sklearn.tree import DecisionTreeClassifier
 
-    states, features = data["states"], data["features"]
-    boolean = data["boolean"]
+    def fit(data, state, X, y):
+        model = DecisionTreeClassifier(max_depth=max_depth, random_state=seed).fit(X, y)
+        return tree_rules(model, data["features"], data["boolean"], state,
+                          [int(c) for c in model.classes_])
+
+    return fit
+
+
+def fit_gp(population: int, generations: int, max_depth: int, seed: int):
+    """A per-state learner: the GP engine evolving a transition tree (:mod:`primitives.hfa`)
+    on the samples; fitness the samples it classifies right, less 1e-6 per node (parsimony
+    breaks ties only: a tree has fewer than 10^6 nodes)."""
+    from evoforage.engine.algorithm import GPParams, initial_state, run_generations
+    from evoforage.engine.evaluators import SerialExecutor
+    from primitives.hfa import build_pset
+
+    def fit(data, state, X, y):
+        pset = build_pset(list(zip(data["features"], data["boolean"])), data["states"],
+                          max_depth=max_depth)
+        problem = SampleFit(pset, X, y, data["boolean"])
+        # a small, easily converged search: weaker selection and more mutation than the
+        # foraging study's settings keep it exploring
+        params = GPParams(population=population, generations=generations, max_depth=max_depth,
+                          init_min_depth=1, init_max_depth=min(3, max_depth),
+                          tournament_size=3, elitism=0.1, crossover=0.6, mutation=0.3,
+                          mutation_depth=min(3, max_depth))
+        best = None
+        for record in run_generations(problem, params, initial_state(problem, params, seed),
+                                      SerialExecutor()):
+            top = max(record.population, key=lambda ind: ind.fitness)
+            if best is None or top.fitness > best.fitness:
+                best = top
+        return gp_rules(best.trees[0], data["states"], state)
+
+    return fit
+
+
+def _fit_score(task: dict) -> dict:
+    fn, X, y, boolean = task["fn"], task["X"], task["y"], task["boolean"]
+    correct = 0
+    for row, target in zip(X, y):
+        args = [bool(v) if b else float(v) for v, b in zip(row, boolean)]
+        correct += int(fn(*args)) == target
+    return {"correct": correct}
+
+
+class SampleFit:
+    """The engine's problem of fitting one state's samples (run serially, in process)."""
+
+    name = "hfa-samples"
+    direction = "max"
+
+    def __init__(self, pset, X, y, boolean):
+        self.psets = [pset]
+        self.X, self.y, self.boolean = X.tolist(), [int(v) for v in y], boolean
+        self.evaluate = _fit_score
+
+    def tasks_per_generation(self, population_size: int) -> int:
+        return population_size
+
+    def make_tasks(self, population, generation, rng):
+        from evoforage.engine.trees import compile_tree
+
+        return [{"fn": compile_tree(ind.trees[0], self.psets[0]), "X": self.X, "y": self.y,
+                 "boolean": self.boolean} for ind in population]
+
+    def assign(self, population, tasks, outcomes):
+        from evoforage.engine.records import EvaluationRecord, GenerationRecords
+
+        rows = []
+        for k, (ind, out) in enumerate(zip(population, outcomes)):
+            ind.fitness = out.value["correct"] - 1e-6 * ind.size if out.ok else -1.0
+            rows.append(EvaluationRecord(k, 0, (k,), fitness=ind.fitness))
+        return GenerationRecords(rows)
+
+
+def gp_rules(tree, states: list[str], state: int) -> list[tuple[str, int]]:
+    """A transition tree as rules: one per path to a state terminal other than ``state``,
+    the conjunction of the IF conditions (or their negations) along it."""
+    from evoforage.engine.interpreter import nest
+
+    def name(node) -> str:  # an input's name is its value; a literal's its name
+        return node.value if isinstance(node.value, str) else node.name
+
+    def text(sub) -> str:
+        node, children = sub
+        if not children:
+            return feature_text(name(node))
+        parts = [text(c) for c in children]
+        if node.name in ("LT", "GT"):
+            return f"{feature_text(name(children[0][0]))} {'<' if node.name == 'LT' else '>'} " \
+                   f"{name(children[1][0])}"
+        parts = [f"({p})" if " " in p else p for p in parts]
+        if node.name == "NOT":
+            return f"not {parts[0]}"
+        return f"{parts[0]} {'and' if node.name == 'AND' else 'or'} {parts[1]}"
+
+    rules = []
+
+    def walk(sub, conds):
+        node, children = sub
+        if node.name == "IF_State":
+            c = text(children[0])
+            c = f"({c})" if " " in c else c
+            walk(children[1], conds + [c])
+            walk(children[2], conds + [f"not {c}"])
+            return
+        target = states.index(node.name[2:])
+        if target != state:
+            rules.append((" and ".join(conds) if conds else "True", target))
+
+    walk(nest(tree), [])
+    return rules
+
+
+def learn(data: dict, fit, seed: int, test_fraction: float) -> dict:
+    """Each state's transitions from its samples with the learner ``fit`` (:func:`fit_tree`,
+    :func:`fit_gp`); returns the rules, the states kept, and the accuracy of the written
+    rules on the held-out fraction (drawn with the seeded generator)."""
+    states = data["states"]
     samples = data["samples"]
     rng = np.random.default_rng(seed)
     order = rng.permutation(len(samples))
@@ -127,7 +245,6 @@ def learn_tree(data: dict, max_depth: int, seed: int, test_fraction: float) -> d
     test = [samples[k] for k in order[:n_test]]
     train = [samples[k] for k in order[n_test:]]
     learned: dict[int, list] = {}
-    models: dict[int, tuple] = {}
     for s in range(len(states)):
         rows = [r for r in train if r[0] == s]
         if not rows:
@@ -137,11 +254,9 @@ def learn_tree(data: dict, max_depth: int, seed: int, test_fraction: float) -> d
         classes = sorted(set(y.tolist()))
         if len(classes) == 1:
             learned[s] = [] if classes[0] == s else [("True", classes[0])]
-            models[s] = (None, classes[0])
-            continue
-        model = DecisionTreeClassifier(max_depth=max_depth, random_state=seed).fit(X, y)
-        learned[s] = tree_rules(model, features, boolean, s, [int(c) for c in model.classes_])
-        models[s] = (model, None)
+        else:
+            learned[s] = fit(data, s, X, y)
+    features = data["features"]
     parsed = {s: [(parse_expression(c) if c != "True" else None, t) for c, t in rules]
               for s, rules in learned.items()}
     correct = 0
@@ -157,6 +272,11 @@ def learn_tree(data: dict, max_depth: int, seed: int, test_fraction: float) -> d
     return {"rules": learned, "used": sorted(used),
             "accuracy": correct / len(test) if test else None, "train": len(train),
             "test": len(test)}
+
+
+def learn_tree(data: dict, max_depth: int, seed: int, test_fraction: float) -> dict:
+    """:func:`learn` with decision trees."""
+    return learn(data, fit_tree(max_depth, seed), seed, test_fraction)
 
 
 def holds(expr, values: dict) -> bool:
@@ -181,14 +301,14 @@ def _value(expr, values):
     return expr[1]
 
 
-def learned_yaml(data: dict, result: dict, name: str) -> str:
+def learned_yaml(data: dict, result: dict, name: str, learner: str = "decision trees") -> str:
     """The learned automaton as YAML text."""
     import yaml
 
     states = data["states"]
     keep = [s for s in range(len(states)) if s in result["used"]]
     out = {"name": name, "description": f"learned from {len(data['samples'])} samples of "
-                                        f"{data['skeleton']} (decision trees)",
+                                        f"{data['skeleton']} ({learner})",
            "start": states[data["start"]], "states": {}}
     for s in keep:
         entry = dict(data["behaviours"][s])
