@@ -290,6 +290,49 @@ def cmd_learn(args) -> int:
     return 0
 
 
+def cmd_learn_table(args) -> int:
+    import numpy as np
+
+    from evoforage.problems.foraging.config import load_morphology, load_task, with_overrides
+    from evoforage.problems.foraging.world import ForagingWorld
+    from evoforage.problems.hfa.features import SensorLayout
+    from evoforage.problems.hfa.learn import fit_gp, fit_tree, learning_table, load_samples
+    from evoforage.progress import print_json
+
+    data = load_samples(args.samples)
+    morph = load_morphology(args.morphology or data.get("morphology", "3T"))
+    task = with_overrides(load_task(args.task or data.get("task", "small")), steps=args.steps,
+                          robots=args.robots)
+    learners = {"tree": lambda seed: fit_tree(args.max_depth, seed),
+                "gp": lambda seed: fit_gp(args.population, args.generations, args.max_depth,
+                                          seed)}
+    rows = learning_table(data, args.sizes, list(range(1, args.seeds + 1)),
+                          {k: learners[k] for k in args.learners}, ForagingWorld(task, morph),
+                          SensorLayout.of(morph))
+    summary = []
+    for learner in args.learners:
+        for n in args.sizes:
+            acc = [r["accuracy"] for r in rows if r["learner"] == learner and r["samples"] == n]
+            fit = [r["team_fitness"] for r in rows
+                   if r["learner"] == learner and r["samples"] == n]
+            summary.append({"learner": learner, "samples": n, "accuracy_mean": float(np.mean(acc)),
+                            "accuracy_std": float(np.std(acc)),
+                            "team_fitness_mean": float(np.mean(fit)),
+                            "team_fitness_std": float(np.std(fit))})
+    if args.json:
+        print_json({"rows": rows, "summary": summary})
+        return 0
+    print(f"learned from {data['skeleton']} samples; fitness on {morph.name}/{task.name}, "
+          f"{task.robots} robots, {task.steps} steps; {args.seeds} seeds; mean ± std")
+    print("| learner | samples | held-out accuracy | team fitness |")
+    print("|---|---|---|---|")
+    for r in summary:
+        print(f"| {r['learner']} | {r['samples']} | {r['accuracy_mean']:.3f} ± "
+              f"{r['accuracy_std']:.3f} | {r['team_fitness_mean']:.1f} ± "
+              f"{r['team_fitness_std']:.1f} |")
+    return 0
+
+
 def register(subparsers) -> None:
     sim = subparsers.add_parser("simulate", help="run one foraging episode with every robot "
                                                  "running an automaton")
@@ -357,3 +400,23 @@ def register(subparsers) -> None:
                                                                  "trees (default 1)")
     learn.add_argument("--json", action="store_true", help="print one JSON object")
     learn.set_defaults(func=cmd_learn)
+    table = subparsers.add_parser("learn-table", help="held-out accuracy and foraging fitness "
+                                                      "of learned automata by sample count")
+    table.add_argument("samples", help="a samples file of `hfa demo`")
+    table.add_argument("--sizes", type=positive_int, nargs="+", default=[10, 20, 50, 200],
+                       help="training sample counts (default 10 20 50 200)")
+    table.add_argument("--seeds", type=positive_int, default=10, help="seeds 1..N (default 10)")
+    table.add_argument("--learners", nargs="+", choices=["tree", "gp"], default=["tree", "gp"],
+                       help="learners (default tree gp)")
+    table.add_argument("--morphology", help="morphology (default: the samples')")
+    table.add_argument("--task", help="task (default: the samples')")
+    table.add_argument("--steps", type=positive_int, help="step limit (default: the task's)")
+    table.add_argument("--robots", type=positive_int, help="robots (default: the task's)")
+    table.add_argument("--max-depth", type=positive_int, default=3,
+                       help="depth of the learned trees (default 3)")
+    table.add_argument("--population", type=positive_int, default=100,
+                       help="GP population per state (default 100)")
+    table.add_argument("--generations", type=positive_int, default=20,
+                       help="GP generations per state (default 20)")
+    table.add_argument("--json", action="store_true", help="print the rows as JSON")
+    table.set_defaults(func=cmd_learn_table)

@@ -233,19 +233,24 @@ def gp_rules(tree, states: list[str], state: int) -> list[tuple[str, int]]:
     return rules
 
 
+def split(samples: list, test_fraction: float, seed: int) -> tuple[list, list]:
+    """(train, test): a seeded random ``test_fraction`` of the samples held out."""
+    order = np.random.default_rng(seed).permutation(len(samples))
+    n_test = int(round(test_fraction * len(samples))) if len(samples) > 1 else 0
+    return [samples[k] for k in order[n_test:]], [samples[k] for k in order[:n_test]]
+
+
 def learn(data: dict, fit, seed: int, test_fraction: float) -> dict:
     """Each state's transitions from its samples with the learner ``fit`` (:func:`fit_tree`,
     :func:`fit_gp`); returns the rules, the states kept, and the accuracy of the written
     rules on the held-out fraction (drawn with the seeded generator)."""
-    states = data["states"]
-    samples = data["samples"]
-    rng = np.random.default_rng(seed)
-    order = rng.permutation(len(samples))
-    n_test = int(round(test_fraction * len(samples))) if len(samples) > 1 else 0
-    test = [samples[k] for k in order[:n_test]]
-    train = [samples[k] for k in order[n_test:]]
+    train, test = split(data["samples"], test_fraction, seed)
+    return learn_split(data, fit, train, test)
+
+
+def learn_split(data: dict, fit, train: list, test: list) -> dict:
     learned: dict[int, list] = {}
-    for s in range(len(states)):
+    for s in range(len(data["states"])):
         rows = [r for r in train if r[0] == s]
         if not rows:
             continue
@@ -256,22 +261,53 @@ def learn(data: dict, fit, seed: int, test_fraction: float) -> dict:
             learned[s] = [] if classes[0] == s else [("True", classes[0])]
         else:
             learned[s] = fit(data, s, X, y)
-    features = data["features"]
+    used = {r[0] for r in train} | {r[2] for r in train} | {data["start"]}
+    return {"rules": learned, "used": sorted(used), "accuracy": accuracy(data, learned, test),
+            "train": len(train), "test": len(test)}
+
+
+def accuracy(data: dict, learned: dict, test: list) -> float | None:
+    """The fraction of ``test`` samples whose next state the written rules give."""
+    if not test:
+        return None
     parsed = {s: [(parse_expression(c) if c != "True" else None, t) for c, t in rules]
               for s, rules in learned.items()}
     correct = 0
     for s, f, nxt in test:
-        values = dict(zip(features, f))
+        values = dict(zip(data["features"], f))
         guess = s
         for cond, target in parsed.get(s, []):
             if cond is None or holds(cond, values):
                 guess = target
                 break
         correct += guess == nxt
-    used = {r[0] for r in train} | {r[2] for r in train} | {data["start"]}
-    return {"rules": learned, "used": sorted(used),
-            "accuracy": correct / len(test) if test else None, "train": len(train),
-            "test": len(test)}
+    return correct / len(test)
+
+
+def learning_table(data: dict, sizes: list[int], seeds: list[int], learners: dict,
+                   world, layout) -> list[dict]:
+    """For each learner, number of training samples and seed: the held-out accuracy (on a
+    fixed 30 % of the samples, never trained on) and the team fitness of one episode (seed
+    ``seed``) of the learned automaton in ``world``."""
+    from evoforage.problems.hfa.automaton import automaton_from_text, build_hierarchy
+    from evoforage.problems.hfa.controller import check_morphology
+
+    pool, test = split(data["samples"], 0.3, 0)
+    rows = []
+    for learner, make_fit in learners.items():
+        for n in sizes:
+            for seed in seeds:
+                pick = np.random.default_rng([seed, n]).permutation(len(pool))[:n]
+                result = learn_split(data, make_fit(seed), [pool[k] for k in sorted(pick)], test)
+                auto = automaton_from_text(learned_yaml(data, result, "learned", learner),
+                                           "learned")
+                nodes = build_hierarchy(auto)
+                check_morphology(nodes, layout)
+                episode = world.run_episode(AutomatonController(nodes, layout), seed=seed)
+                rows.append({"learner": learner, "samples": n, "seed": seed,
+                             "accuracy": result["accuracy"],
+                             "team_fitness": episode.team_fitness})
+    return rows
 
 
 def learn_tree(data: dict, max_depth: int, seed: int, test_fraction: float) -> dict:
