@@ -47,6 +47,10 @@ def test_smoke_evolve_into_a_store(tmp_path):
     task = problem.make_tasks([type("I", (), {"to_strings": lambda self: json.loads(text)})()],
                               0, np.random.default_rng(0))[0]
     assert evaluate_team(task) == evaluate_team(task)
+    # replay: the best recorded team again, on its seed, the same fitness
+    replayed = plugin.replay(store, run_id, plugin.from_stored(store.run(run_id)["config"]))
+    assert replayed["replayed_fitness"] == replayed["recorded_fitness"] == \
+        summary.best_team_fitness
 
 
 def test_evolve_from_the_command_line(with_hfa, tmp_path, capsys):
@@ -58,6 +62,9 @@ def test_evolve_from_the_command_line(with_hfa, tmp_path, capsys):
     out = capsys.readouterr().out
     summary = json.loads(out[out.index("{"):])
     assert summary["status"] == "finished"
+    assert main(["replay", str(summary["run_id"]), "--db", str(db), "--json"]) == 0
+    replayed = json.loads(capsys.readouterr().out)
+    assert replayed["replayed_fitness"] == replayed["recorded_fitness"]
     assert main(["evolve", "--problem", "hfa", "3U", "--preset", "smoke", "--db", str(db),
                  "--quiet"]) == 2
     assert "needs a typed sensor" in capsys.readouterr().err

@@ -53,6 +53,31 @@ class HfaPlugin(ProblemPlugin):
     def make_problem(self, exp: HfaExperiment) -> HfaProblem:
         return HfaProblem(exp)
 
+    def replay(self, store, run_id: int, exp: HfaExperiment) -> dict:
+        """Re-run the run's best recorded team (by team fitness) on its episode seed."""
+        from evoforage.errors import StoreError
+        from evoforage.problems.hfa.problem import evaluate_team
+
+        best = store.best_evaluation(run_id, "team_fitness")
+        if best is None:
+            raise StoreError(f"run {run_id} has no successful evaluation to replay")
+        stored = store.individuals(run_id, best["generation"])
+        try:
+            texts = [stored[m] for m in best["members"]]
+        except (KeyError, TypeError):
+            raise StoreError(f"run {run_id}: table evaluations: members {best['members']} of "
+                             f"generation {best['generation']} are not individuals of it") from None
+        where = f"run {run_id}: table individuals: generation {best['generation']}"
+        trees = [[str(t) for t in self.stored_trees(exp, text, where)] for text in texts]
+        problem = self.make_problem(exp)
+        out = evaluate_team({"world": problem.world_spec, "seed": int(best["seed"]),
+                             "trees": trees})
+        return {"run_id": run_id, "seed": int(best["seed"]),
+                "recorded_fitness": best["team_fitness"], "replayed_fitness": out["team_fitness"],
+                "steps": out["steps"], "collected": out["collected"],
+                "knocked_out": out["knocked_out"],
+                "individual_fitness": out["individual_fitness"]}
+
     def register_commands(self, subparsers) -> None:
         from evoforage.problems.hfa.cli import register
 
