@@ -57,3 +57,34 @@ def test_bench_measures_the_automaton_against_random_trees(with_hfa, capsys):
     assert out["automaton"] == "forager" and out["steps"] == 200
     assert out["episode_us_per_step"] > 0 and out["gp_episode_us_per_step"] > 0
     assert abs(out["ratio_to_gp"] - out["episode_us_per_step"] / out["gp_episode_us_per_step"]) < 1e-9
+
+
+import pytest  # noqa: E402
+
+
+@pytest.mark.parametrize("text, match", [
+    ("", "an automaton file must be a mapping"),
+    ("- a\n- b\n", "an automaton file must be a mapping"),
+    ("start: [\n", "malformed YAML"),
+    ("start: a\nstates: {}\n", "states"),
+    ("start: a\nstates:\n  a:\n    behaviour: Stop\n    transitions: 3\n", "transitions"),
+    ("start: a\nstates:\n  a:\n    behaviour: Stop\n    transitions:\n      - {if A: a, if B: a}\n",
+     "a transition is one line"),
+    ("start: a\nstates:\n  a:\n    behaviour: Stop\n    transitions:\n      - when Attached: a\n",
+     "starts with `if`"),
+])
+def test_hostile_automaton_files_exit_2(with_hfa, tmp_path, capsys, text, match):
+    path = tmp_path / "bad.yaml"
+    path.write_text(text)
+    assert main(["hfa", "simulate", str(path), "3T", "--steps", "5"]) == 2
+    err = capsys.readouterr().err
+    assert match in err and "Traceback" not in err and str(path) in err
+
+
+def test_hostile_experiment_file_for_evolve_exits_2(with_hfa, tmp_path, capsys):
+    exp = tmp_path / "exp.yaml"
+    exp.write_text("morphology: 3T\nautomaton: forager\ncolour: red\n")
+    assert main(["evolve", "--problem", "hfa", "--config", str(exp), "--db",
+                 str(tmp_path / "r.db"), "--quiet"]) == 2
+    assert f"{exp}:3: colour: unknown field" in capsys.readouterr().err
+    assert not (tmp_path / "r.db").exists()
