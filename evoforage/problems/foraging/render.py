@@ -23,9 +23,11 @@ COLOURS = {"free": "#c98b2b", "held": "#d1495b", "collected": "#2e8b57",
 
 
 class Frame:
-    """A copy of what is drawn, so GIF frames can be collected while the episode runs."""
+    """A copy of what is drawn, so GIF frames can be collected while the episode runs.
+    ``robot_colours`` (optional): one colour per robot, e.g. an automaton's current state."""
 
-    def __init__(self, world):
+    def __init__(self, world, robot_colours=None):
+        self.robot_colours = None if robot_colours is None else list(robot_colours)
         self.robot_pos = world.robot_pos.copy()
         self.robot_angle = world.robot_angle.copy()
         self.corners = world.box_corners.copy()
@@ -35,7 +37,7 @@ class Frame:
         self.step = world.step_count
 
 
-def _draw(ax, world, frame: Frame, trails=None, title: str = ""):
+def _draw(ax, world, frame: Frame, trails=None, title: str = "", legend=None):
     w, h = world.task.arena_size
     ax.clear()
     ax.set_xlim(-0.3, w + 0.3)
@@ -66,7 +68,8 @@ def _draw(ax, world, frame: Frame, trails=None, title: str = ""):
         if trails is not None and len(trails[i]) > 1:
             xs, ys = zip(*trails[i])
             ax.plot(xs, ys, color=COLOURS["robot"], alpha=0.3, lw=0.8, zorder=2)
-        ax.add_patch(Circle((x, y), r, color=COLOURS["robot"], zorder=3,
+        colour = COLOURS["robot"] if frame.robot_colours is None else frame.robot_colours[i]
+        ax.add_patch(Circle((x, y), r, color=colour, zorder=3,
                             ec="#ffbf00" if frame.carrying[i] else "none", lw=1.5))
         ax.plot([x, x + r * math.cos(theta)], [y, y + r * math.sin(theta)], color="white",
                 lw=1, zorder=4)
@@ -75,28 +78,39 @@ def _draw(ax, world, frame: Frame, trails=None, title: str = ""):
         ax.add_patch(Polygon(frame.corners[b], closed=True, color=COLOURS[state], zorder=3))
     ax.set_title(title or f"{world.task.name} · {world.morphology.name} · step {frame.step}",
                  fontsize=9)
+    if legend:
+        ax.legend(handles=[Circle((0, 0), 1, color=c, label=name) for name, c in legend.items()],
+                  loc="upper right", fontsize=7, framealpha=0.8)
 
 
-def render_png(world, path: str | Path, title: str = "") -> None:
+def render_png(world, path: str | Path, title: str = "", robot_colours=None,
+               legend: dict | None = None) -> None:
+    """The world now; ``robot_colours`` (one per robot) and a ``legend`` (label -> colour)
+    are optional."""
     fig, ax = plt.subplots(figsize=(6, 6), dpi=110)
-    _draw(ax, world, Frame(world), title=title)
+    _draw(ax, world, Frame(world, robot_colours), title=title, legend=legend)
     fig.tight_layout()
     fig.savefig(path)
     plt.close(fig)
 
 
 class GifRecorder:
-    """Collects a frame every ``every`` steps (pass as ``on_step``), then writes a GIF."""
+    """Collects a frame every ``every`` steps (pass as ``on_step``), then writes a GIF.
+    ``robot_colours(world)`` (optional) gives each robot's colour at a frame; ``legend``
+    (label -> colour) is drawn on every frame."""
 
-    def __init__(self, every: int = 20, trail: int = 30):
+    def __init__(self, every: int = 20, trail: int = 30, robot_colours=None,
+                 legend: dict | None = None):
         self.every, self.trail = every, trail
+        self.robot_colours, self.legend = robot_colours, legend
         self.frames: list[Frame] = []
         self.world = None
 
     def __call__(self, world) -> None:
         self.world = world
         if world.step_count % self.every == 0 or world.done:
-            self.frames.append(Frame(world))
+            self.frames.append(Frame(world, None if self.robot_colours is None
+                                     else self.robot_colours(world)))
 
     def save(self, path: str | Path, fps: int = 12) -> None:
         if not self.frames:
@@ -107,6 +121,6 @@ class GifRecorder:
             for k, frame in enumerate(self.frames):
                 trails = [[tuple(f.robot_pos[i]) for f in self.frames[max(0, k - self.trail):k + 1]]
                           for i in range(self.world.n_robots)]
-                _draw(ax, self.world, frame, trails)
+                _draw(ax, self.world, frame, trails, legend=self.legend)
                 writer.grab_frame()
         plt.close(fig)

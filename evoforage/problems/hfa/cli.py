@@ -37,13 +37,25 @@ def cmd_simulate(args) -> int:
     task = with_overrides(load_task(args.task or "small"), steps=args.steps, robots=args.robots)
     controller = AutomatonController(nodes, layout)
     world = ForagingWorld(task, morph)
-    recorder = GifRecorder(every=max(1, task.steps // 150)) \
+    # robots coloured by their root automaton's current state
+    palette = ["#1f77b4", "#ff7f0e", "#2ca02c", "#d62728", "#9467bd", "#8c564b", "#e377c2",
+               "#7f7f7f", "#bcbd22", "#17becf"]
+    names = nodes[0].automaton.state_names
+    legend = {s: palette[k % len(palette)] for k, s in enumerate(names)}
+
+    def colours(_world):
+        return [palette[int(s) % len(palette)] for s in controller.current[:, 0]]
+
+    recorder = GifRecorder(every=max(1, task.steps // 150), robot_colours=colours, legend=legend) \
         if args.render and args.render.lower().endswith(".gif") else None
     result = world.run_episode(controller, seed=args.seed, on_step=recorder)
     if args.render:
         Path(args.render).parent.mkdir(parents=True, exist_ok=True)
         try:
-            recorder.save(args.render) if recorder is not None else render_png(world, args.render)
+            if recorder is not None:
+                recorder.save(args.render)
+            else:
+                render_png(world, args.render, robot_colours=colours(world), legend=legend)
         except OSError as err:
             raise ConfigError("--render", None, "", f"cannot write {args.render}: "
                               f"{err.strerror or err}") from None
