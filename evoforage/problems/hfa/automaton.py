@@ -46,6 +46,7 @@ morphology's sensors cannot provide.
 from __future__ import annotations
 
 import ast
+import operator
 from dataclasses import dataclass, field
 from pathlib import Path
 
@@ -159,9 +160,12 @@ def _convert(node, parameters):
                 raise ExpressionError(f"{unparse(t)} is a condition, not a number to compare")
         if all(t[0] == "num" for t in terms):
             raise ExpressionError("a comparison of two numbers is constant; compare a feature")
+        for op in node.ops:
+            if type(op) not in COMPARISONS:
+                raise ExpressionError(f"operator {type(op).__name__} is not allowed (use < <= "
+                                      "> >= == !=)")
         cmps = tuple(("cmp", COMPARISONS[type(op)], a, b)
-                     for op, a, b in zip(node.ops, terms, terms[1:])
-                     if type(op) in COMPARISONS or _bad_op(op))
+                     for op, a, b in zip(node.ops, terms, terms[1:]))
         return cmps[0] if len(cmps) == 1 else ("and", cmps)
     if isinstance(node, ast.Constant):
         if isinstance(node.value, bool):
@@ -201,8 +205,27 @@ def _convert(node, parameters):
                           "comparisons, and/or/not)")
 
 
-def _bad_op(op):
-    raise ExpressionError(f"operator {type(op).__name__} is not allowed (use < <= > >= == !=)")
+COMPARE = {"<": operator.lt, "<=": operator.le, ">": operator.gt, ">=": operator.ge,
+           "==": operator.eq, "!=": operator.ne}
+
+
+def evaluate(node, value_of) -> bool:
+    """Whether the expression holds, ``value_of(feature)`` giving each feature's value (a
+    bool or a float); ``and`` / ``or`` stop at the first part that decides."""
+    kind = node[0]
+    if kind == "and":
+        return all(evaluate(p, value_of) for p in node[1])
+    if kind == "or":
+        return any(evaluate(p, value_of) for p in node[1])
+    if kind == "not":
+        return not evaluate(node[1], value_of)
+    if kind == "cmp":
+        return COMPARE[node[1]](_operand(node[2], value_of), _operand(node[3], value_of))
+    return bool(_operand(node, value_of))
+
+
+def _operand(node, value_of):
+    return value_of(node[1]) if node[0] == "feature" else node[1]
 
 
 def unparse(node) -> str:

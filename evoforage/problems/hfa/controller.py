@@ -44,7 +44,7 @@ import math
 import numpy as np
 
 from evoforage.config import ConfigError
-from evoforage.problems.hfa.automaton import Feature, Node, features_of
+from evoforage.problems.hfa.automaton import Feature, Node, evaluate, features_of
 from evoforage.problems.hfa.features import SensorLayout, feature_value, nearest
 from primitives.foraging import wheel_drive_from_bearing
 
@@ -185,29 +185,6 @@ class AutomatonController:
             value = cache[feat] = feature_value(feat, row, self.layout, self.carried[i])
         return value
 
-    def _holds(self, expr, i, n, row, cache):
-        kind = expr[0]
-        if kind == "and":
-            return all(self._holds(e, i, n, row, cache) for e in expr[1])
-        if kind == "or":
-            return any(self._holds(e, i, n, row, cache) for e in expr[1])
-        if kind == "not":
-            return not self._holds(expr[1], i, n, row, cache)
-        if kind == "cmp":
-            a, b = self._value(expr[2], i, n, row, cache), self._value(expr[3], i, n, row, cache)
-            op = expr[1]
-            return {"<": a < b, "<=": a <= b, ">": a > b, ">=": a >= b, "==": a == b,
-                    "!=": a != b}[op]
-        return bool(self._value(expr, i, n, row, cache))
-
-    def _value(self, expr, i, n, row, cache):
-        kind = expr[0]
-        if kind == "feature":
-            return self._feature(expr[1], i, n, row, cache)
-        if kind in ("num", "bool"):
-            return expr[1]
-        return self._holds(expr, i, n, row, cache)
-
     def _next_state(self, i, n, row, cache) -> int:
         s = int(self.current[i, n])
         node = self.nodes[n]
@@ -215,8 +192,11 @@ class AutomatonController:
             program = self.root_transitions[0 if len(self.root_transitions) == 1 else i]
             args = [self._feature(f, i, n, row, cache) for f in self.gp_features]
             return int(program[s](*args))
+        def value_of(feature):
+            return self._feature(feature, i, n, row, cache)
+
         for rule in node.rules[s]:
-            if rule.condition is None or self._holds(rule.condition, i, n, row, cache):
+            if rule.condition is None or evaluate(rule.condition, value_of):
                 return node.automaton.index(rule.target)
         return s
 

@@ -94,8 +94,8 @@ class SensorLayout:
             return None if self.target is not None else \
                 f"the morphology {self.name} has no target-area sensor"
         if target == "target":
-            return f"no sensor measures the {name} the target area (use InTargetArea)".replace(
-                "DistanceTo the", "distance to the").replace("DirectionTo the", "direction of the")
+            what = "distance to" if name == "DistanceTo" else "direction of"
+            return f"no sensor measures the {what} the target area (use InTargetArea)"
         if not self.seers(target):
             kind = "a typed sensor (ultrasonic sensors do not tell kinds)" \
                 if target in KIND_OF else "a proximity sensor"

@@ -28,7 +28,7 @@ from pathlib import Path
 import numpy as np
 
 from evoforage.config import ConfigError
-from evoforage.problems.hfa.automaton import Feature, parse_expression
+from evoforage.problems.hfa.automaton import Feature, evaluate, parse_expression
 from evoforage.problems.hfa.controller import AutomatonController
 from evoforage.problems.hfa.features import gp_name
 
@@ -317,24 +317,7 @@ def learn_tree(data: dict, max_depth: int, seed: int, test_fraction: float) -> d
 
 def holds(expr, values: dict) -> bool:
     """A parsed rule on a sample's features (by their :func:`gp_name`)."""
-    kind = expr[0]
-    if kind == "and":
-        return all(holds(e, values) for e in expr[1])
-    if kind == "or":
-        return any(holds(e, values) for e in expr[1])
-    if kind == "not":
-        return not holds(expr[1], values)
-    if kind == "cmp":
-        a, b = _value(expr[2], values), _value(expr[3], values)
-        return {"<": a < b, "<=": a <= b, ">": a > b, ">=": a >= b, "==": a == b,
-                "!=": a != b}[expr[1]]
-    return bool(_value(expr, values))
-
-
-def _value(expr, values):
-    if expr[0] == "feature":
-        return values[gp_name(expr[1])]
-    return expr[1]
+    return evaluate(expr, lambda feature: values[gp_name(feature)])
 
 
 def learned_yaml(data: dict, result: dict, name: str, learner: str = "decision trees") -> str:
