@@ -88,3 +88,16 @@ def test_hostile_experiment_file_for_evolve_exits_2(with_hfa, tmp_path, capsys):
                  str(tmp_path / "r.db"), "--quiet"]) == 2
     assert f"{exp}:3: colour: unknown field" in capsys.readouterr().err
     assert not (tmp_path / "r.db").exists()
+
+
+def test_compare_runs_all_three_with_the_same_evaluations(with_hfa, tmp_path, capsys):
+    db = tmp_path / "c.db"
+    assert main(["hfa", "compare", "--tasks", "small", "--seeds", "3", "--pop", "4", "--gens",
+                 "2", "--steps", "100", "--robots", "5", "--db", str(db), "--json"]) == 0
+    (row,) = json.loads(capsys.readouterr().out)
+    assert row["task"] == "small" and row["evaluations"] == 8
+    assert len(row["hand_written"]) == len(row["evolved_transitions"]) == len(row["plain_gp"]) == 3
+    assert 0 <= row["mann_whitney_p"] <= 1
+    assert main(["report", "--db", str(db), "--json"]) == 0
+    report = capsys.readouterr().out
+    assert "hfa" in report and "foraging" in report

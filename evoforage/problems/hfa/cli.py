@@ -345,6 +345,82 @@ def cmd_learn_table(args) -> int:
     return 0
 
 
+def compare(tasks: list[str], seeds: list[int], morphology: str, automaton: str,
+            population: int, generations: int, steps: int, robots: int, db: str) -> list[dict]:
+    """Per task: (a) the hand-written automaton's team fitness on episodes ``seeds``; (b)
+    evolved transitions of its skeleton and (c) plain GP controllers (``evolve``), both with
+    homogeneous teams, individual selection and one episode per individual, so the same
+    number of evaluations; (b) and (c) give the best team fitness of their last generation.
+    Mann-Whitney U (two-sided) between (b) and (c). The runs are kept in ``db``."""
+    import numpy as np
+    from scipy.stats import mannwhitneyu
+
+    from evoforage.driver import create_run, evolve_into_store
+    from evoforage.engine.evaluators import SerialExecutor
+    from evoforage.problems.foraging.config import load_morphology, load_task, with_overrides
+    from evoforage.problems.foraging.plugin import ForagingPlugin
+    from evoforage.problems.foraging.world import ForagingWorld
+    from evoforage.problems.hfa.controller import AutomatonController
+    from evoforage.problems.hfa.plugin import HfaPlugin
+    from evoforage.store.db import RunStore
+
+    morph = load_morphology(morphology)
+    nodes, layout = load_for(automaton, morph)
+    options = {"morphology": morphology, "automaton": automaton, "pop": population,
+               "gens": generations, "steps": steps, "robots": robots, "teams": "homogeneous",
+               "selection": "individual", "preset": "smoke"}
+    rows = []
+    with RunStore(db) as store:
+        for task in tasks:
+            world = ForagingWorld(with_overrides(load_task(task), steps=steps, robots=robots),
+                                  morph)
+            hand = [world.run_episode(AutomatonController(nodes, layout), seed=s).team_fitness
+                    for s in seeds]
+            evolved = {}
+            for name, plugin in (("hfa", HfaPlugin()), ("gp", ForagingPlugin())):
+                values = []
+                for seed in seeds:
+                    exp = plugin.resolve(None, {**options, "task": task, "seed": seed})
+                    run_id = create_run(store, plugin, exp)
+                    evolve_into_store(plugin.make_problem(exp), exp.gp, store, run_id,
+                                      SerialExecutor(), seed=seed)
+                    values.append(store.generations(run_id)[-1]["best_team_fitness"])
+                evolved[name] = values
+            p = float(mannwhitneyu(evolved["hfa"], evolved["gp"]).pvalue)
+            rows.append({"task": task, "hand_written": hand, "evolved_transitions": evolved["hfa"],
+                         "plain_gp": evolved["gp"], "mann_whitney_p": p,
+                         "evaluations": population * generations,
+                         "summary": {k: (float(np.mean(v)), float(np.std(v))) for k, v in
+                                     (("hand_written", hand), ("evolved_transitions",
+                                                               evolved["hfa"]),
+                                      ("plain_gp", evolved["gp"]))}})
+    return rows
+
+
+def cmd_compare(args) -> int:
+    import tempfile
+
+    from evoforage.progress import print_json
+
+    with tempfile.TemporaryDirectory() as tmp:
+        rows = compare(args.tasks, list(range(1, args.seeds + 1)), args.morphology,
+                       args.automaton, args.pop, args.gens, args.steps, args.robots,
+                       args.db or f"{tmp}/compare.db")
+    if args.json:
+        print_json(rows)
+        return 0
+    print(f"{args.morphology}, {args.robots} robots, {args.steps} steps; (b) and (c): "
+          f"homogeneous teams, population {args.pop} x {args.gens} generations = "
+          f"{args.pop * args.gens} evaluations; seeds 1-{args.seeds}; mean ± std")
+    print("| task | (a) hand-written | (b) evolved transitions | (c) plain GP | "
+          "Mann-Whitney p (b, c) |")
+    print("|---|---|---|---|---|")
+    for r in rows:
+        cells = [f"{m:.1f} ± {sd:.1f}" for m, sd in r["summary"].values()]
+        print(f"| {r['task']} | " + " | ".join(cells) + f" | {r['mann_whitney_p']:.3g} |")
+    return 0
+
+
 def register(subparsers) -> None:
     sim = subparsers.add_parser("simulate", help="run one foraging episode with every robot "
                                                  "running an automaton")
@@ -432,3 +508,19 @@ def register(subparsers) -> None:
                        help="GP generations per state (default 20)")
     table.add_argument("--json", action="store_true", help="print the rows as JSON")
     table.set_defaults(func=cmd_learn_table)
+    cmp_ = subparsers.add_parser("compare", help="hand-written automaton vs evolved transitions "
+                                                 "vs plain GP, same evaluations")
+    cmp_.add_argument("--tasks", nargs="+", default=["small", "medium", "large"],
+                      help="tasks (default small medium large)")
+    cmp_.add_argument("--seeds", type=positive_int, default=10, help="seeds 1..N (default 10)")
+    cmp_.add_argument("--morphology", default="3T", help="morphology (default 3T)")
+    cmp_.add_argument("--automaton", default="forager", help="the hand-written automaton and "
+                                                            "skeleton (default forager)")
+    cmp_.add_argument("--pop", type=positive_int, default=20, help="population (default 20)")
+    cmp_.add_argument("--gens", type=positive_int, default=6, help="generations (default 6)")
+    cmp_.add_argument("--steps", type=positive_int, default=2000,
+                      help="episode step limit (default 2000)")
+    cmp_.add_argument("--robots", type=positive_int, default=20, help="robots (default 20)")
+    cmp_.add_argument("--db", help="keep the runs in this database (default: a temporary one)")
+    cmp_.add_argument("--json", action="store_true", help="print the rows as JSON")
+    cmp_.set_defaults(func=cmd_compare)
