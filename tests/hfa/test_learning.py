@@ -117,3 +117,19 @@ def test_learn_with_gp_from_the_command_line(with_hfa, tmp_path, capsys):
     summary = json.loads(capsys.readouterr().out)
     assert summary["learner"] == "gp" and summary["samples"] == 80
     assert automaton_from_text(out.read_text(), "gp").state_names[0] == "near"
+
+
+def test_demo_noise_sends_switches_to_wrong_states(with_hfa, tmp_path):
+    """The forager's search state only ever switches to approach: with noise 1 every switch
+    from search goes elsewhere (grab or release), with noise 0 none does."""
+    counts = {}
+    for noise in ("0", "1"):
+        out = tmp_path / f"s{noise}.json"
+        assert main(["hfa", "demo", "forager", "3T", "-o", str(out), "--steps", "400",
+                     "--robots", "8", "--noise", noise]) == 0
+        data = json.loads(out.read_text())
+        search = data["states"].index("search")
+        targets = [data["states"][t] for s, _, t in data["samples"] if s == search and t != s]
+        counts[noise] = set(targets)
+    assert counts["0"] == {"approach"}
+    assert counts["1"] and "approach" not in counts["1"] and counts["1"] <= {"grab", "release"}
