@@ -290,7 +290,8 @@ def cmd_learn(args) -> int:
         Path(args.output).write_text(text)
     except OSError as err:
         raise ConfigError("-o", None, "", f"cannot write {args.output}: {err.strerror}") from None
-    summary = {"output": args.output, "learner": args.learner, "samples": len(data["samples"]), "train": result["train"],
+    summary = {"output": args.output, "learner": args.learner, "samples": len(data["samples"]),
+               "train": result["train"],
                "test": result["test"], "accuracy": result["accuracy"],
                "states": [data["states"][s] for s in result["used"]]}
     if args.json:

@@ -78,7 +78,7 @@ class Tables:
 
     node_first: np.ndarray   # int64 (nodes + 1): global index of each node's first state
     node_start: np.ndarray   # int64 (nodes,): start state (local index)
-    ints: np.ndarray         # int64 (G, 5): behaviour code, target, child node, first rule, end rule
+    ints: np.ndarray         # int64 (G, 5): behaviour, target, child node, first rule, end rule
     arg: np.ndarray          # float64 (G,): Forward's speed, Wander's change, ...
     rules: np.ndarray        # int64 (R, 3): first expression row, end row, target (local)
     expr: np.ndarray         # float64 (E, 2): postfix rows (op, argument)

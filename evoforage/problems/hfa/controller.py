@@ -142,7 +142,9 @@ class AutomatonController:
         their interpreter programs."""
         from evoforage.engine.interpreter import UniformStream
         from evoforage.problems.foraging.compiled_episode import CompiledControl
-        from evoforage.problems.hfa.compiled import STEP, encode, feature_code, gp_tuple, table_tuple
+        from evoforage.problems.hfa.compiled import (
+            STEP, encode, feature_code, gp_tuple, table_tuple,
+        )
 
         if self.root_transitions is not None and self.root_programs is None:
             return None

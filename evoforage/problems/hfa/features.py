@@ -35,7 +35,9 @@ import math
 from dataclasses import dataclass, field
 
 from evoforage.problems.hfa.automaton import Feature
-from primitives.foraging import BEARING, KIND, KIND_NONE, KIND_RESOURCE, KIND_ROBOT, KIND_WALL, RAW, VALUE
+from primitives.foraging import (
+    BEARING, KIND, KIND_NONE, KIND_RESOURCE, KIND_ROBOT, KIND_WALL, RAW, VALUE,
+)
 
 KIND_OF = {"resource": KIND_RESOURCE, "robot": KIND_ROBOT, "wall": KIND_WALL}
 

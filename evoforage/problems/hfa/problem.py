@@ -19,7 +19,9 @@ from pydantic import Field
 
 from evoforage.config import ConfigError, validate
 from evoforage.engine.trees import compile_tree, parse_tree
-from evoforage.problems import ExperimentBase, generic_overrides, load_experiment_file, merge_settings
+from evoforage.problems import (
+    ExperimentBase, generic_overrides, load_experiment_file, merge_settings,
+)
 from evoforage.problems.foraging.config import (
     TaskConfig, load_morphology, load_task, morphology_from_text, with_overrides,
 )
