@@ -359,10 +359,9 @@ def compare(tasks: list[str], seeds: list[int], morphology: str, automaton: str,
     from evoforage.driver import create_run, evolve_into_store
     from evoforage.engine.evaluators import SerialExecutor
     from evoforage.problems.foraging.config import load_morphology, load_task, with_overrides
-    from evoforage.problems.foraging.plugin import ForagingPlugin
+    from evoforage.problems import get_problem
     from evoforage.problems.foraging.world import ForagingWorld
     from evoforage.problems.hfa.controller import AutomatonController
-    from evoforage.problems.hfa.plugin import HfaPlugin
     from evoforage.store.db import RunStore
 
     morph = load_morphology(morphology)
@@ -378,7 +377,7 @@ def compare(tasks: list[str], seeds: list[int], morphology: str, automaton: str,
             hand = [world.run_episode(AutomatonController(nodes, layout), seed=s).team_fitness
                     for s in seeds]
             evolved = {}
-            for name, plugin in (("hfa", HfaPlugin()), ("gp", ForagingPlugin())):
+            for name, plugin in (("hfa", get_problem("hfa")), ("gp", get_problem("foraging"))):
                 values = []
                 for seed in seeds:
                     exp = plugin.resolve(None, {**options, "task": task, "seed": seed})
