@@ -1,7 +1,9 @@
 """Drawing episodes with matplotlib: a PNG of one moment or a GIF of the whole episode.
 
-Walls, the target area, robots (with their sensor cones; carrying robots outlined), resources
-coloured by state (free, held, collected) and, for GIFs, short trails.
+Walls, the target area, robots (with their sensor cones, cut at the walls; carrying robots
+outlined), resources coloured by state (free, held, collected), a colour key and, for GIFs,
+short trails. Figures are made without pyplot, so drawing never changes the backend of a
+notebook or program that imports this.
 """
 
 from __future__ import annotations
@@ -9,14 +11,12 @@ from __future__ import annotations
 import math
 from pathlib import Path
 
-import matplotlib
+from matplotlib.animation import PillowWriter
+from matplotlib.figure import Figure
+from matplotlib.lines import Line2D
+from matplotlib.patches import Circle, Patch, Polygon, Rectangle, Wedge
 
-matplotlib.use("Agg")
-import matplotlib.pyplot as plt  # noqa: E402
-from matplotlib.animation import PillowWriter  # noqa: E402
-from matplotlib.patches import Circle, Polygon, Rectangle, Wedge  # noqa: E402
-
-from evoforage.problems.foraging.sensors.base import ConeSensorConfig  # noqa: E402
+from evoforage.problems.foraging.sensors.base import ConeSensorConfig
 
 COLOURS = {"free": "#c98b2b", "held": "#d1495b", "collected": "#2e8b57",
            "robot": "#1f4e79", "target": "#cfe8d5", "cone": "#7fb3d5"}
@@ -51,6 +51,7 @@ def _draw(ax, world, frame: Frame, trails=None, title: str = ""):
         x0, x1 = (0, line) if below else (line, w)
         ax.add_patch(Rectangle((x0, 0), x1 - x0, h, color=COLOURS["target"], zorder=0))
     ax.add_patch(Rectangle((0, 0), w, h, fill=False, lw=2.5, ec="black"))
+    arena = Rectangle((0, 0), w, h, fill=False, lw=0, transform=ax.transData)
     r = world.params.robot_radius
     cones = [c for c in world.morphology.sensors if isinstance(c, ConeSensorConfig)]
     for i in range(world.n_robots):
@@ -60,9 +61,10 @@ def _draw(ax, world, frame: Frame, trails=None, title: str = ""):
             for c in cones:
                 d = theta + math.radians(c.bearing)
                 ox, oy = x + r * math.cos(d), y + r * math.sin(d)
-                ax.add_patch(Wedge((ox, oy), c.range, math.degrees(d) - c.fov / 2,
-                                   math.degrees(d) + c.fov / 2, color=COLOURS["cone"],
-                                   alpha=0.12, lw=0, zorder=1))
+                cone = ax.add_patch(Wedge((ox, oy), c.range, math.degrees(d) - c.fov / 2,
+                                          math.degrees(d) + c.fov / 2, color=COLOURS["cone"],
+                                          alpha=0.12, lw=0, zorder=1))
+                cone.set_clip_path(arena)  # a sensor sees nothing through a wall
         if trails is not None and len(trails[i]) > 1:
             xs, ys = zip(*trails[i])
             ax.plot(xs, ys, color=COLOURS["robot"], alpha=0.3, lw=0.8, zorder=2)
@@ -77,12 +79,31 @@ def _draw(ax, world, frame: Frame, trails=None, title: str = ""):
                  fontsize=9)
 
 
+def _key(fig) -> None:
+    """The colour key, below the arena."""
+    robot = dict(marker="o", ls="", markersize=7, markerfacecolor=COLOURS["robot"])
+    handles = [Patch(color=COLOURS["free"], label="resource, free"),
+               Patch(color=COLOURS["held"], label="resource, held"),
+               Patch(color=COLOURS["collected"], label="resource, collected"),
+               Patch(color=COLOURS["target"], label="target area"),
+               Line2D([], [], markeredgecolor="none", label="robot", **robot),
+               Line2D([], [], markeredgecolor="#ffbf00", markeredgewidth=1.5,
+                      label="robot, carrying", **robot),
+               Patch(color=COLOURS["cone"], alpha=0.35, label="sensor cone")]
+    fig.legend(handles=handles, loc="lower center", ncol=4, fontsize=7, frameon=False)
+
+
+def _figure(size: float, dpi: int):
+    fig = Figure(figsize=(size, size + 0.6), dpi=dpi)
+    ax = fig.add_axes((0.02, 0.12, 0.96, 0.83))
+    _key(fig)
+    return fig, ax
+
+
 def render_png(world, path: str | Path, title: str = "") -> None:
-    fig, ax = plt.subplots(figsize=(6, 6), dpi=110)
+    fig, ax = _figure(6, 110)
     _draw(ax, world, Frame(world), title=title)
-    fig.tight_layout()
     fig.savefig(path)
-    plt.close(fig)
 
 
 class GifRecorder:
@@ -101,7 +122,7 @@ class GifRecorder:
     def save(self, path: str | Path, fps: int = 12) -> None:
         if not self.frames:
             raise ValueError("no frames recorded")
-        fig, ax = plt.subplots(figsize=(5, 5), dpi=80)
+        fig, ax = _figure(5, 80)
         writer = PillowWriter(fps=fps)
         with writer.saving(fig, str(path), dpi=80):
             for k, frame in enumerate(self.frames):
@@ -109,4 +130,3 @@ class GifRecorder:
                           for i in range(self.world.n_robots)]
                 _draw(ax, self.world, frame, trails)
                 writer.grab_frame()
-        plt.close(fig)
