@@ -1,6 +1,7 @@
 """The episode picture: cones cut at the walls, a colour key, and no change of backend."""
 
 import matplotlib
+import numpy as np
 from matplotlib.patches import Wedge
 
 from evoforage.problems.foraging.config import load_morphology, load_task
@@ -16,7 +17,12 @@ def test_cones_are_clipped_to_the_arena_and_the_key_names_every_colour(tmp_path)
     fig, ax = _figure(6, 50)
     _draw(ax, world, Frame(world))
     cones = [p for p in ax.patches if isinstance(p, Wedge)]
-    assert cones and all(c.get_clip_path() is not None for c in cones)
+    w, h = world.task.arena_size
+    arena = ax.transData.transform([(0, 0), (w, h)])
+    assert cones
+    for cone in cones:  # cut at the walls, not at the axes' edge
+        box = cone.get_clip_box()
+        assert box is not None and np.allclose([[box.x0, box.y0], [box.x1, box.y1]], arena)
     labels = [t.get_text() for t in fig.legends[0].get_texts()]
     assert {"resource, free", "resource, held", "resource, collected", "target area", "robot",
             "robot, carrying", "sensor cone"} == set(labels)
