@@ -59,7 +59,7 @@ def _collect_lines(node: yaml.Node, path: tuple, lines: dict[tuple, int]) -> Non
 
 
 MAX_BYTES = 1 << 20  # 1 MiB: the largest configuration file accepted
-MAX_NODES = 100_000  # nodes of the document with every alias expanded (a YAML bomb is far more)
+MAX_NODES = 100_000  # nodes of a YAML file with every alias expanded (a bomb is far more)
 MAX_DEPTH = 64  # nesting of mappings and sequences
 
 
@@ -73,11 +73,11 @@ def _check_size(node: yaml.Node, source: str) -> None:
         count += 1
         if count > MAX_NODES:
             raise ConfigError(source, current.start_mark.line + 1, "",
-                              f"the document is too large once its aliases are expanded "
+                              f"the file is too large once its aliases are expanded "
                               f"(more than {MAX_NODES} nodes)")
         if depth > MAX_DEPTH:
             raise ConfigError(source, current.start_mark.line + 1, "",
-                              f"the document nests deeper than {MAX_DEPTH} levels")
+                              f"the file nests deeper than {MAX_DEPTH} levels")
         if isinstance(current, yaml.MappingNode):
             stack.extend((n, depth + 1) for pair in current.value for n in pair)
         elif isinstance(current, yaml.SequenceNode):
@@ -102,7 +102,7 @@ def load_yaml_text(text: str, source: str = "<string>") -> LoadedYaml:
     except yaml.YAMLError as err:
         raise ConfigError(source, None, "", f"malformed YAML: {err}") from None
     except RecursionError:
-        raise ConfigError(source, None, "", f"the document nests deeper than {MAX_DEPTH} "
+        raise ConfigError(source, None, "", f"the file nests deeper than {MAX_DEPTH} "
                           "levels") from None
     finally:
         loader.dispose()

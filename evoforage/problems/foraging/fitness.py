@@ -1,4 +1,5 @@
-"""Fitness credit (SPEC §A): individual credit for collected resources, team fitness.
+"""Fitness credit (the foraging report's rules): individual credit for collected resources,
+team fitness.
 
 When a resource enters the target area its value is shared equally among its participants
 (the robots attached to it, else those inside a growing "blame" box, see
@@ -56,7 +57,7 @@ def team_fitness(total_individual: float, total_value: float, finished: bool, st
 
     ``document``: B = bonus * (1 - S_c / S_t) when every resource was collected.
     ``original``: the original code's integer division gave the bonus only to runs that did
-    *not* finish (SPEC §A), kept for comparison.
+    *not* finish; kept for comparison.
     """
     score = 100.0 * total_individual / total_value if total_value > 0 else 0.0
     if rules.bonus_rule == "document":

@@ -10,7 +10,7 @@ from evoforage.problems.foraging.sensors.base import ConeSensor, ConeSensorConfi
 
 
 class TypedConfig(ConeSensorConfig):
-    """Defaults from the document: 15 degrees, 1 m."""
+    """Defaults from the foraging report: 15 degrees, 1 m."""
 
     type: Literal["typed"] = "typed"
     fov: float = Field(15.0, gt=0.0, le=360.0)

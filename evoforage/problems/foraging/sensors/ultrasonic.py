@@ -10,10 +10,10 @@ from evoforage.problems.foraging.sensors.base import ConeSensor, ConeSensorConfi
 
 
 class UltrasonicConfig(ConeSensorConfig):
-    """Defaults from the document: 70 degrees, 4 m.
+    """Defaults from the foraging report: 70 degrees, 4 m.
 
     ``dead_zone`` reproduces the original simulator's reading 1 - (d - 0.2) / 3.8, which is
-    1.0 closer than 0.2 m; the document's reading (the default) is 1 - d / range.
+    1.0 closer than 0.2 m; the report's reading (the default) is 1 - d / range.
     """
 
     type: Literal["ultrasonic"] = "ultrasonic"
