@@ -14,7 +14,7 @@ A study file::
     robots: null
     executor: {kind: process}
 
-Sweeping (:func:`evoforage.driver.sweep`) is resumable: a run of the grid that finished is
+Sweeping (``evoforage sweep``, :func:`evoforage.driver.sweep_plan`) is resumable: a run of the grid that finished is
 skipped, an unfinished one resumed. Runs are matched on their resolved configuration
 (executor settings aside).
 """
