@@ -1,0 +1,140 @@
+"""The ant-foraging task: grid, sites, obstacle layout, ants and the pheromone rules' constants.
+
+Defaults are those of MASON's ``antsforage`` demo (Panait & Luke, "A pheromone-based utility
+model for collaborative foraging", AAMAS 2004; "Learning ant foraging behaviors", ALife 2004):
+a 100 x 100 grid, nest at (75, 75), food at (25, 25), two elliptical obstacles, 1000 ants,
+evaporation 0.999, reward 1.0, cut-down 0.9 (diagonal 0.9 ** sqrt(2)), momentum 0.8,
+random action 0.1.
+
+Coordinates are cells ``(x, y)`` with ``0 <= x < width``, ``0 <= y < height``; grids are numpy
+arrays indexed ``[y, x]``.
+
+Obstacle layouts (the demo's options, in the demo's absolute cell coordinates; cells outside
+the grid are dropped):
+
+* ``two`` (default): cells where ``((x-cx)*0.707 + (y-cy)*0.707)**2 / 36 +
+  ((x-cx)*0.707 - (y-cy)*0.707)**2 / 1024 <= 1`` for (cx, cy) = (45, 25) and (35, 70): two
+  long, thin ellipses tilted by 45 degrees;
+* ``one``: the same ellipse once, centred on (55, 35);
+* ``one-long``: ``(x-60)**2 // 1600 + (y-50)**2 // 25 <= 1``. The demo writes this with Java
+  *integer* division, so the shape is not an ellipse but a cross of two bars: ``|x-60| <= 39``
+  with ``|y-50| <= 7``, joined with ``|x-60| <= 56`` with ``|y-50| <= 4``. We keep the demo's
+  integer arithmetic.
+* ``none``.
+
+Deliberate differences from the demo are options whose default is the demo's rule:
+
+* ``pheromones: one``: only the to-food pheromone is laid (by carriers); ants looking for the
+  nest sense nothing and so walk at random by the demo's own "nothing sensed" rule (momentum,
+  then a uniformly random free neighbour), as in "almost all literature" on one-pheromone
+  foraging.
+"""
+
+from __future__ import annotations
+
+import math
+from pathlib import Path
+from typing import Literal
+
+import numpy as np
+from pydantic import BaseModel, ConfigDict, Field, model_validator
+
+from evoforage.config import ConfigError, load_yaml, validate
+
+TASK_DIR = Path(__file__).resolve().parent / "tasks"
+
+OBSTACLE_LAYOUTS = ("two", "none", "one", "one-long")
+
+
+class AntsTask(BaseModel):
+    """One ant-foraging world and its episode length."""
+
+    model_config = ConfigDict(extra="forbid", frozen=True, allow_inf_nan=False)
+
+    name: str = "default"
+    width: int = Field(100, ge=3, le=20_000, description="grid cells along x")
+    height: int = Field(100, ge=3, le=20_000, description="grid cells along y")
+    nest: tuple[int, int] = Field((75, 75), description="nest cell (x, y)")
+    food: tuple[int, int] = Field((25, 25), description="food cell (x, y); never runs out")
+    obstacles: Literal["two", "none", "one", "one-long"] = "two"
+    ants: int = Field(1000, ge=1, le=10_000_000)
+    steps: int = Field(10_000, ge=1)
+    evaporation: float = Field(0.999, gt=0, le=1,
+                               description="both grids are multiplied by it after each step")
+    reward: float = Field(1.0, gt=0, description="deposited by an ant that has just reached a site")
+    cut_down: float = Field(0.9, gt=0, le=1, description="factor of the orthogonal neighbours "
+                            "and of the ant's own cell in a deposit")
+    diagonal_cut_down: float | None = Field(
+        None, gt=0, le=1, description="factor of the diagonal neighbours; None: cut_down ** sqrt(2)")
+    momentum: float = Field(0.8, ge=0, le=1, description="probability of going straight on "
+                            "when nothing is sensed")
+    random_action: float = Field(0.1, ge=0, le=1, description="probability of a random step "
+                                 "otherwise")
+    pheromones: Literal["two", "one"] = Field(
+        "two", description="two: to-food and to-nest (the demo); one: to-food only, the nest "
+        "found by random walk")
+
+    @property
+    def diagonal_factor(self) -> float:
+        """The diagonal cut-down, computed as the demo does when not given."""
+        if self.diagonal_cut_down is not None:
+            return self.diagonal_cut_down
+        return self.cut_down ** math.sqrt(2.0)
+
+    @model_validator(mode="after")
+    def _sites(self):
+        blocked = obstacle_mask(self.obstacles, self.width, self.height)
+        for field in ("nest", "food"):
+            x, y = getattr(self, field)
+            if not (0 <= x < self.width and 0 <= y < self.height):
+                raise ValueError(f"{field} ({x}, {y}) lies outside the {self.width} x "
+                                 f"{self.height} grid")
+            if blocked[y, x]:
+                raise ValueError(f"{field} ({x}, {y}) lies inside an obstacle of layout "
+                                 f"{self.obstacles!r}")
+        if tuple(self.nest) == tuple(self.food):
+            raise ValueError("nest and food must be different cells")
+        return self
+
+    def obstacle_mask(self) -> np.ndarray:
+        """Boolean ``[height, width]`` array, True on obstacle cells."""
+        return obstacle_mask(self.obstacles, self.width, self.height)
+
+
+def obstacle_mask(layout: str, width: int, height: int) -> np.ndarray:
+    """The demo's obstacle layouts as a boolean ``[height, width]`` array (see module docs)."""
+    y, x = np.mgrid[0:height, 0:width]
+    mask = np.zeros((height, width), dtype=bool)
+    if layout == "none":
+        return mask
+    if layout == "one-long":
+        # Java int arithmetic in the demo: integer division truncates (operands are >= 0)
+        return ((x - 60) * (x - 60)) // 1600 + ((y - 50) * (y - 50)) // 25 <= 1
+    centres = {"one": [(55, 35)], "two": [(45, 25), (35, 70)]}[layout]
+    for cx, cy in centres:
+        u = (x - cx) * 0.707 + (y - cy) * 0.707
+        v = (x - cx) * 0.707 - (y - cy) * 0.707
+        mask |= u * u / 36 + v * v / 1024 <= 1
+    return mask
+
+
+def load_task(spec: str | Path | None = None, **overrides) -> AntsTask:
+    """A task file, or the name of a shipped one (``default`` → tasks/default.yaml);
+    ``None`` gives the demo's defaults. ``overrides`` (``None`` leaves a field) replace fields."""
+    if spec is None:
+        data, loaded = {}, None
+    else:
+        path = Path(spec)
+        if not path.exists() and (TASK_DIR / f"{spec}.yaml").exists():
+            path = TASK_DIR / f"{spec}.yaml"
+        loaded = load_yaml(path)
+        data = loaded.data if loaded.data is not None else {}
+        if not isinstance(data, dict):
+            raise ConfigError(str(path), 1, "", "an ants task file must be a mapping of fields")
+        data = dict(data)
+        data.setdefault("name", path.stem)
+    data.update({k: v for k, v in overrides.items() if v is not None})
+    return validate(AntsTask, data, loaded)
+
+
+__all__ = ["AntsTask", "OBSTACLE_LAYOUTS", "TASK_DIR", "load_task", "obstacle_mask"]

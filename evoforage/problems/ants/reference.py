@@ -1,0 +1,184 @@
+"""The ant world in pure Python, written the way MASON's ``antsforage`` demo is: cell
+coordinates, explicit bounds checks, an obstacle grid, pheromone 0 on obstacles.
+
+It draws from the same random stream as the compiled world (:class:`.prng.SplitMix64`, the same
+draws in the same order) so that the two agree bit for bit; tests hold them equal. It is slow
+(about a microsecond per cell per step): use it for short horizons only. The rules are those
+listed in :mod:`.world`.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from .config import AntsTask
+from .prng import SplitMix64, seed_state
+from .world import NEIGHBOURS
+
+
+class ReferenceWorld:
+    """Same interface as :class:`.world.AntWorld` (``reset``, ``run`` and the views)."""
+
+    def __init__(self, task: AntsTask):
+        self.task = task
+        self.w, self.h = task.width, task.height
+        self.obstacle = task.obstacle_mask().tolist()  # [y][x]
+        self.reset(0)
+
+    def reset(self, seed: int) -> None:
+        n = self.task.ants
+        self.food_grid = [[0.0] * self.w for _ in range(self.h)]
+        self.nest_grid = [[0.0] * self.w for _ in range(self.h)]
+        self.xy = [tuple(self.task.nest)] * n
+        self.last = [None] * n
+        self.has_food = [False] * n
+        self.reward = [self.task.reward] * n
+        self.order: list[int] = []
+        self.delivered = 0
+        self.step_count = 0
+        self.rng = SplitMix64(seed_state(seed))
+
+    def _free(self, x: int, y: int) -> bool:
+        return 0 <= x < self.w and 0 <= y < self.h and not self.obstacle[y][x]
+
+    def _deposit(self, grid, x: int, y: int, reward: float) -> None:
+        t = self.task
+        best = grid[y][x]
+        for dy in (-1, 0, 1):
+            for dx in (-1, 0, 1):
+                nx, ny = x + dx, y + dy
+                if not (0 <= nx < self.w and 0 <= ny < self.h):
+                    continue
+                m = grid[ny][nx] * (t.diagonal_factor if dx * dy != 0 else t.cut_down) + reward
+                if m > best:
+                    best = m
+        grid[y][x] = best
+
+    def _move(self, follow, x: int, y: int, last) -> tuple[int, int]:
+        t, rng = self.task, self.rng
+        best = -1.0
+        ties: list[tuple[int, int]] = []
+        for dx, dy in NEIGHBOURS:
+            nx, ny = x + dx, y + dy
+            if not self._free(nx, ny):
+                continue
+            m = follow[ny][nx]
+            if m > best:
+                best, ties = m, [(nx, ny)]
+            elif m == best:
+                ties.append((nx, ny))
+        if best == 0.0 and last is not None:
+            if rng.bernoulli(t.momentum):
+                sx, sy = 2 * x - last[0], 2 * y - last[1]
+                if self._free(sx, sy):
+                    return sx, sy
+        elif rng.bernoulli(t.random_action):
+            r = rng.bounded(9)
+            dx, dy = r % 3 - 1, r // 3 - 1
+            if not (dx == 0 and dy == 0) and self._free(x + dx, y + dy):
+                return x + dx, y + dy
+        if not ties:
+            return x, y
+        return ties[rng.bounded(len(ties))] if len(ties) > 1 else ties[0]
+
+    def step(self) -> None:
+        t, rng = self.task, self.rng
+        if len(self.order) < t.ants:
+            self.order.append(len(self.order))
+        order = self.order
+        for i in range(len(order) - 1, 0, -1):
+            j = rng.bounded(i + 1)
+            order[i], order[j] = order[j], order[i]
+        for a in order:
+            x, y = self.xy[a]
+            carrying = self.has_food[a]
+            if carrying:
+                self._deposit(self.food_grid, x, y, self.reward[a])
+            elif t.pheromones == "two":
+                self._deposit(self.nest_grid, x, y, self.reward[a])
+            self.reward[a] = 0.0
+            target = self._move(self.nest_grid if carrying else self.food_grid, x, y,
+                                self.last[a])
+            self.last[a] = (x, y)
+            self.xy[a] = target
+            if carrying and target == tuple(t.nest):
+                self.has_food[a] = False
+                self.reward[a] = t.reward
+                self.delivered += 1
+            elif not carrying and target == tuple(t.food):
+                self.has_food[a] = True
+                self.reward[a] = t.reward
+        e = t.evaporation
+        for grid in (self.food_grid, self.nest_grid):
+            for row in grid:
+                for i in range(self.w):
+                    row[i] *= e
+        self.step_count += 1
+
+    def run(self, steps: int) -> np.ndarray:
+        curve = np.empty(int(steps), dtype=np.int64)
+        for s in range(int(steps)):
+            self.step()
+            curve[s] = self.delivered
+        return curve
+
+    def set_grid(self, which: str, values) -> None:
+        grid = {"to_food": self.food_grid, "to_nest": self.nest_grid}[which]
+        for y, row in enumerate(np.asarray(values, dtype=np.float64).tolist()):
+            grid[y][:] = [0.0 if self.obstacle[y][x] else v for x, v in enumerate(row)]
+
+    def put_ant(self, i: int, xy, carrying: bool = False, last=None,
+                rewarded: bool = False) -> None:
+        self.xy[i] = tuple(xy)
+        self.last[i] = None if last is None else tuple(last)
+        self.has_food[i] = carrying
+        self.reward[i] = self.task.reward if rewarded else 0.0
+
+    def release(self, n: int) -> None:
+        self.order = list(range(n))
+
+    @property
+    def n_active(self) -> int:
+        return len(self.order)
+
+    @property
+    def to_food(self) -> np.ndarray:
+        return np.array(self.food_grid, dtype=np.float64)
+
+    @property
+    def to_nest(self) -> np.ndarray:
+        return np.array(self.nest_grid, dtype=np.float64)
+
+    @property
+    def ant_xy(self) -> np.ndarray:
+        return np.array(self.xy, dtype=np.int64).reshape(-1, 2)
+
+    @property
+    def last_xy(self) -> np.ndarray:
+        return np.array([p if p is not None else (-1, -1) for p in self.last],
+                        dtype=np.int64).reshape(-1, 2)
+
+    @property
+    def carrying(self) -> np.ndarray:
+        return np.array(self.has_food, dtype=bool)
+
+
+
+def reference_from(world) -> ReferenceWorld:
+    """A reference world in the exact state of a compiled :class:`.world.AntWorld`, to hold the
+    two equal from any point of an episode (e.g. once trails have formed)."""
+    ref = ReferenceWorld(world.task)
+    ref.food_grid = world.to_food.tolist()
+    ref.nest_grid = world.to_nest.tolist()
+    ref.xy = [tuple(int(v) for v in p) for p in world.ant_xy]
+    ref.last = [tuple(int(v) for v in p) if p[0] >= 0 else None for p in world.last_xy]
+    ref.has_food = [bool(c) for c in world.carrying]
+    ref.reward = [world.task.reward if r else 0.0 for r in world.rewarded]
+    ref.order = [int(a) for a in world.perm[:world.n_active]]
+    ref.delivered = int(world.delivered)
+    ref.step_count = int(world.step_count)
+    ref.rng = SplitMix64(int(world.rng_state))
+    return ref
+
+
+__all__ = ["ReferenceWorld", "reference_from"]
