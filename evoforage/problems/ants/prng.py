@@ -41,7 +41,7 @@ def seed_state(seed: int) -> int:
     return int(run_generator(seed).integers(0, 1 << 64, dtype=np.uint64, endpoint=False))
 
 
-@njit(cache=True, inline="always")
+@njit(cache=True, inline="always", error_model="numpy")
 def next_u64(state):
     """``(output, new_state)``; ``state`` is a ``np.uint64``."""
     state = state + _U_GOLDEN
@@ -51,14 +51,14 @@ def next_u64(state):
     return z ^ (z >> _U31), state
 
 
-@njit(cache=True, inline="always")
+@njit(cache=True, inline="always", error_model="numpy")
 def bernoulli(p, state):
     """``(True with probability p, new_state)``."""
     u, state = next_u64(state)
-    return np.float64(u >> _U11) * _UNIT < p, state
+    return np.float64(np.int64(u >> _U11)) * _UNIT < p, state  # via int64: one instruction
 
 
-@njit(cache=True, inline="always")
+@njit(cache=True, inline="always", error_model="numpy")
 def bounded(n, state):
     """``(uniform integer in [0, n), new_state)`` for ``1 <= n < 2**32``."""
     un = np.uint64(n)

@@ -17,7 +17,11 @@ from .world import NEIGHBOURS
 
 
 class ReferenceWorld:
-    """Same interface as :class:`.world.AntWorld` (``reset``, ``run`` and the views)."""
+    """Same interface as :class:`.world.AntWorld` (``reset``, ``run`` and the views).
+
+    Ants keep their identity here; the views list them as the compiled world does, released
+    ants first in the order they acted in the last step.
+    """
 
     def __init__(self, task: AntsTask):
         self.task = task
@@ -67,19 +71,22 @@ class ReferenceWorld:
                 best, ties = m, [(nx, ny)]
             elif m == best:
                 ties.append((nx, ny))
-        if best == 0.0 and last is not None:
-            if rng.bernoulli(t.momentum):
-                sx, sy = 2 * x - last[0], 2 * y - last[1]
-                if self._free(sx, sy):
-                    return sx, sy
-        elif rng.bernoulli(t.random_action):
-            r = rng.bounded(9)
+        # three draws per move, used or not (as compiled): the tie among the best, picked
+        # once as the scan ends (the demo draws as it scans: the same uniform choice); momentum
+        # or random action; the random action's direction
+        k = rng.bounded(max(len(ties), 1))
+        nothing_sensed = best == 0.0 and last is not None
+        go = rng.bernoulli(t.momentum if nothing_sensed else t.random_action)
+        r = rng.bounded(9)
+        if go and nothing_sensed:  # go straight on, if that cell is free
+            sx, sy = 2 * x - last[0], 2 * y - last[1]
+            if self._free(sx, sy):
+                return sx, sy
+        elif go:  # a random action; (0, 0) or a blocked cell keeps the greedy choice
             dx, dy = r % 3 - 1, r // 3 - 1
             if not (dx == 0 and dy == 0) and self._free(x + dx, y + dy):
                 return x + dx, y + dy
-        if not ties:
-            return x, y
-        return ties[rng.bounded(len(ties))] if len(ties) > 1 else ties[0]
+        return ties[k] if ties else (x, y)
 
     def step(self) -> None:
         t, rng = self.task, self.rng
@@ -149,19 +156,26 @@ class ReferenceWorld:
     def to_nest(self) -> np.ndarray:
         return np.array(self.nest_grid, dtype=np.float64)
 
+    def _listed(self) -> list[int]:
+        return self.order + list(range(len(self.order), self.task.ants))
+
     @property
     def ant_xy(self) -> np.ndarray:
-        return np.array(self.xy, dtype=np.int64).reshape(-1, 2)
+        return np.array([self.xy[a] for a in self._listed()], dtype=np.int64).reshape(-1, 2)
 
     @property
     def last_xy(self) -> np.ndarray:
-        return np.array([p if p is not None else (-1, -1) for p in self.last],
+        last = [self.last[a] for a in self._listed()]
+        return np.array([p if p is not None else (-1, -1) for p in last],
                         dtype=np.int64).reshape(-1, 2)
 
     @property
     def carrying(self) -> np.ndarray:
-        return np.array(self.has_food, dtype=bool)
+        return np.array([self.has_food[a] for a in self._listed()], dtype=bool)
 
+    @property
+    def rewarded(self) -> np.ndarray:
+        return np.array([self.reward[a] != 0.0 for a in self._listed()], dtype=bool)
 
 
 def reference_from(world) -> ReferenceWorld:
@@ -174,7 +188,7 @@ def reference_from(world) -> ReferenceWorld:
     ref.last = [tuple(int(v) for v in p) if p[0] >= 0 else None for p in world.last_xy]
     ref.has_food = [bool(c) for c in world.carrying]
     ref.reward = [world.task.reward if r else 0.0 for r in world.rewarded]
-    ref.order = [int(a) for a in world.perm[:world.n_active]]
+    ref.order = list(range(world.n_active))
     ref.delivered = int(world.delivered)
     ref.step_count = int(world.step_count)
     ref.rng = SplitMix64(int(world.rng_state))

@@ -21,13 +21,28 @@ as implemented in MASON's ``sim.app.antsforage``):
   carrier reaching the nest delivers; either way the ant holds the reward again. Food never
   runs out.
 
-Layout. The grids are padded by one cell on every side and stored flat, one row of
-``width + 2`` after another, both pheromones in one ``(2, cells)`` array (row 0 to-food, row 1
-to-nest). Obstacle and padding cells hold ``-inf`` in both rows: a move skips negative cells,
-and in a deposit ``-inf * c + r`` never beats the ant's own cell (``>= r``), so neither bounds
-nor an obstacle grid is ever consulted. Random draws follow :mod:`.prng`; when momentum or a
-random action decides the move the tie between greedy cells is not drawn (the result has the
-same distribution as drawing it first).
+How it is made fast without changing a bit of the result (the reference world, written like
+the demo, is held equal to this one in tests):
+
+* **Grids.** Padded by one cell on every side, stored flat row after row with both pheromones
+  of a cell side by side (``pher[2 * cell + g]``, g = 0 to-food, 1 to-nest), so a deposit and
+  the following scan touch the same few cache lines. Obstacle and padding cells hold ``-inf``:
+  a move skips them, and in a deposit ``-inf * c + r`` never beats the ant's own cell
+  (``>= r``), so neither bounds nor an obstacle grid is consulted.
+* **Ants** are one int64 each: cell, heading (the last move, one of the 9 offsets, or none),
+  carrying and reward bits. The fresh random order is a Fisher-Yates shuffle of these records
+  themselves, so the ants are then visited in memory order. Ants are interchangeable, so
+  nothing depends on which record is which; released ants are always the first
+  ``n_active`` records.
+* **Scan.** Branch-free: the maximum of the 8 neighbours, then the mask of those equal to it;
+  a tie is one uniform draw among the set bits, resolved by table look-up.
+* **Draws** (:mod:`.prng`): every move takes exactly three draws whether it uses them or not
+  (the tie among the best, drawn once as the scan ends where the demo draws as it scans: the
+  same uniform choice; momentum or random action; the random direction), so the scan is
+  free of branches.
+* **Evaporation** multiplies only blocks of the grid that have ever been deposited on: every
+  other cell is 0 or ``-inf``, which multiplication leaves unchanged, so skipping them is
+  exact (the demo's "lazy" alternative, one global scale factor, is not: its roundings differ).
 
 Move selection is a separate kernel chosen by ``policy`` (only ``POLICY_CLIMB`` so far), so a
 different policy (an evolved one) can replace the hand-coded "climb the other pheromone" rule
@@ -48,152 +63,168 @@ POLICIES = {"climb": POLICY_CLIMB}
 
 #: the 8 neighbours in scan order, (dx, dy); the reference world uses the same order
 NEIGHBOURS = ((-1, -1), (0, -1), (1, -1), (-1, 0), (1, 0), (-1, 1), (0, 1), (1, 1))
+#: the 9 moves (dx, dy) = (r % 3 - 1, r // 3 - 1) of a random action, also the heading codes
+STAY = 4
+NO_HEADING = 9
+
+# an ant record: cell in bits 0-39, heading code in 40-43, carrying bit 44, reward bit 45
+_CELL_BITS = 40
+_CELL_MASK = (1 << _CELL_BITS) - 1
+_CARRY = 1 << 44
+_REWARD = 1 << 45
+#: cells of a block of the evaporation bookkeeping (64 doubles: 512 bytes)
+_BLOCK_SHIFT = 5
 
 
-def neighbour_offsets(padded_width: int) -> np.ndarray:
-    return np.array([dy * padded_width + dx for dx, dy in NEIGHBOURS], dtype=np.int64)
+def _tie_tables():
+    """For an 8-bit mask of tied directions: how many are set, and which is the k-th."""
+    count = np.array([bin(m).count("1") for m in range(256)], dtype=np.int64)
+    select = np.zeros((256, 8), dtype=np.int64)
+    for m in range(256):
+        bits = [d for d in range(8) if m >> d & 1]
+        select[m, :len(bits)] = bits
+    return count, select
 
 
-def random_action_offsets(padded_width: int) -> np.ndarray:
-    """The 9 random-action targets, draw ``r`` giving ``dx = r % 3 - 1, dy = r // 3 - 1``."""
-    return np.array([(r // 3 - 1) * padded_width + (r % 3 - 1) for r in range(9)], dtype=np.int64)
+TIE_COUNT, TIE_SELECT = _tie_tables()
 
 
-@njit(cache=True, inline="always")
-def _deposit(grid, p, wp, r, cut, diag):
-    """New value of ``grid[p]``: max(old, max over the 3 x 3 block of U(n) * c(n) + r)."""
-    best = grid[p]
-    up = p - wp
-    down = p + wp
-    m = grid[p] * cut + r
-    if m > best:
-        best = m
-    m = grid[p - 1] * cut + r
-    if m > best:
-        best = m
-    m = grid[p + 1] * cut + r
-    if m > best:
-        best = m
-    m = grid[up] * cut + r
-    if m > best:
-        best = m
-    m = grid[down] * cut + r
-    if m > best:
-        best = m
-    m = grid[up - 1] * diag + r
-    if m > best:
-        best = m
-    m = grid[up + 1] * diag + r
-    if m > best:
-        best = m
-    m = grid[down - 1] * diag + r
-    if m > best:
-        best = m
-    m = grid[down + 1] * diag + r
-    if m > best:
-        best = m
+def heading_code(dx: int, dy: int) -> int:
+    return (dy + 1) * 3 + (dx + 1)
+
+
+def pack_ant(cell: int, heading: int, carrying: bool, rewarded: bool) -> int:
+    return (int(cell) | int(heading) << _CELL_BITS | (_CARRY if carrying else 0)
+            | (_REWARD if rewarded else 0))
+
+
+@njit(cache=True, inline="always", error_model="numpy")
+def _deposit(pher, i, row, r, cut, diag):
+    """New value of ``pher[i]`` (``i = 2 * cell + g``; ``row`` = 2 * padded width):
+    max(old, max over the 3 x 3 block of U(n) * c(n) + r)."""
+    best = pher[i]
+    up = i - row
+    down = i + row
+    m = pher[i] * cut + r
+    best = m if m > best else best
+    m = pher[i - 2] * cut + r
+    best = m if m > best else best
+    m = pher[i + 2] * cut + r
+    best = m if m > best else best
+    m = pher[up] * cut + r
+    best = m if m > best else best
+    m = pher[down] * cut + r
+    best = m if m > best else best
+    m = pher[up - 2] * diag + r
+    best = m if m > best else best
+    m = pher[up + 2] * diag + r
+    best = m if m > best else best
+    m = pher[down - 2] * diag + r
+    best = m if m > best else best
+    m = pher[down + 2] * diag + r
+    best = m if m > best else best
     return best
 
 
-@njit(cache=True, inline="always")
-def _climb(follow, free, p, last, offsets, random_offsets, momentum, random_action, state):
-    """The demo's move: greedy on ``follow`` with uniform ties, momentum when nothing is sensed,
-    else a random action. ``free`` is any grid that is negative exactly on blocked cells.
-    Returns ``(target cell, new_state)``."""
+@njit(cache=True, inline="always", error_model="numpy")
+def _climb(pher, g, p, heading, offsets, moves, momentum, random_action, state):
+    """The demo's move for an ant on cell ``p`` following pheromone ``g``: greedy with uniform
+    ties, momentum when nothing is sensed, else a random action.
+
+    ``offsets`` are the flat offsets of :data:`NEIGHBOURS`, ``moves`` those of the 9 random
+    actions (indexed by heading code). Blocked cells hold -inf, below the -1 the scan starts
+    from (the demo's IMPOSSIBLY_BAD_PHEROMONE). Every move takes the same three draws, used or
+    not: the tie among the best, momentum-or-random-action, the random action's direction.
+    Returns ``(target cell, heading, new_state)``.
+
+    Written without branches on array reads: numba keeps reference counting (a call per
+    array) in a loop when an inlined function reads arrays under a condition.
+    """
+    base = 2 * p + g
     best = -1.0
+    for d in range(8):
+        m = pher[base + 2 * offsets[d]]
+        best = m if m > best else best
     ties = 0
-    count = 0
     for d in range(8):
-        m = follow[p + offsets[d]]
-        if m < 0.0:
-            continue
-        if m > best:
-            best = m
-            ties = 1 << d
-            count = 1
-        elif m == best:
-            ties |= 1 << d
-            count += 1
-    if best == 0.0 and last >= 0:
-        go, state = bernoulli(momentum, state)
-        if go:
-            straight = 2 * p - last
-            if free[straight] >= 0.0:
-                return straight, state
-    else:
-        go, state = bernoulli(random_action, state)
-        if go:
-            r, state = bounded(9, state)
-            if r != 4:
-                target = p + random_offsets[r]
-                if free[target] >= 0.0:
-                    return target, state
+        ties |= np.int64(pher[base + 2 * offsets[d]] == best) << d
+    count = TIE_COUNT[ties]
+    k, state = bounded(count + (count == 0), state)
+    d = TIE_SELECT[ties, k]
+    nothing_sensed = best == 0.0 and heading != NO_HEADING
+    go, state = bernoulli(momentum if nothing_sensed else random_action, state)
+    r, state = bounded(9, state)
+    straight = p + moves[heading]
+    jump = p + moves[r]
+    straight_ok = go and nothing_sensed and pher[2 * straight] >= 0.0
+    jump_ok = go and not nothing_sensed and r != STAY and pher[2 * jump] >= 0.0
+    if straight_ok:
+        return straight, heading, state
+    if jump_ok:
+        return jump, r, state
     if count == 0:
-        return p, state
-    k = 0
-    if count > 1:
-        k, state = bounded(count, state)
-    for d in range(8):
-        if ties & (1 << d):
-            if k == 0:
-                return p + offsets[d], state
-            k -= 1
-    return p, state  # not reached
+        return p, STAY, state
+    return p + offsets[d], d + (d >= STAY), state  # neighbour d is heading d (d < 4), d + 1
 
 
-@njit(cache=True)
-def run_steps(pher, pos, last, carrying, rewarded, perm, n_active, steps, wp, offsets,
-              random_offsets, nest, food, reward, cut, diag, evaporation, momentum,
-              random_action, one_pheromone, policy, rng_state, delivered, curve):
+# error_model="numpy": no ZeroDivisionError paths (the modulo in ``bounded`` never sees 0),
+# which would keep numba from pruning reference counting out of the ant loop
+@njit(cache=True, error_model="numpy")
+def run_steps(pher, dirty, ants, n_active, steps, wp, offsets, moves, nest, food, reward, cut,
+              diag, evaporation, momentum, random_action, one_pheromone, policy, rng_state,
+              delivered, curve):
     """Advance ``steps`` steps in place. Returns ``(n_active, delivered, rng_state)``;
-    ``curve[t]`` is the total delivered after the t-th of these steps. ``offsets`` are the
-    flat offsets of :data:`NEIGHBOURS`, ``random_offsets`` those of the 9 random actions."""
-    n_ants = pos.shape[0]
-    to_food = pher[TO_FOOD]
-    to_nest = pher[TO_NEST]
+    ``curve[t]`` is the total delivered after the t-th of these steps.
+
+    ``pher``: interleaved padded grids; ``dirty``: per block of cells, whether it was ever
+    deposited on; ``ants``: packed records, the first ``n_active`` released."""
+    n_ants = ants.shape[0]
+    row = 2 * wp
+    cell_mask = np.int64(_CELL_MASK)
     state = rng_state
-    cells = pher.shape[1]
+    n_blocks = dirty.shape[0]
+    block_len = 2 << _BLOCK_SHIFT
+    n_values = pher.shape[0]
     for t in range(steps):
         if n_active < n_ants:
-            perm[n_active] = n_active
             n_active += 1
-        # Fisher-Yates over the previous order: any start gives a uniform permutation
+        # Fisher-Yates on the records: a uniform random order, visited in memory order
         for i in range(n_active - 1, 0, -1):
             j, state = bounded(i + 1, state)
-            tmp = perm[i]
-            perm[i] = perm[j]
-            perm[j] = tmp
+            tmp = ants[i]
+            ants[i] = ants[j]
+            ants[j] = tmp
         for k in range(n_active):
-            a = perm[k]
-            p = pos[a]
-            carry = carrying[a]
-            r = reward if rewarded[a] else 0.0
+            rec = ants[k]
+            p = rec & cell_mask
+            heading = (rec >> _CELL_BITS) & 15
+            carry = (rec & _CARRY) != 0
+            r = reward if (rec & _REWARD) != 0 else 0.0
             if carry:
-                to_food[p] = _deposit(to_food, p, wp, r, cut, diag)
+                pher[2 * p] = _deposit(pher, 2 * p, row, r, cut, diag)
+                dirty[p >> _BLOCK_SHIFT] = True
             elif not one_pheromone:
-                to_nest[p] = _deposit(to_nest, p, wp, r, cut, diag)
-            rewarded[a] = False
-            follow = to_nest if carry else to_food
-            target = p
+                pher[2 * p + 1] = _deposit(pher, 2 * p + 1, row, r, cut, diag)
+                dirty[p >> _BLOCK_SHIFT] = True
+            follow = TO_NEST if carry else TO_FOOD
+            target, new_heading = p, STAY
             if policy == POLICY_CLIMB:
-                target, state = _climb(follow, to_food, p, last[a], offsets, random_offsets,
-                                       momentum, random_action, state)
-            last[a] = p
-            pos[a] = target
+                target, new_heading, state = _climb(pher, follow, p, heading, offsets, moves,
+                                                    momentum, random_action, state)
+            flags = rec & _CARRY
             if carry:
                 if target == nest:
-                    carrying[a] = False
-                    rewarded[a] = True
+                    flags = _REWARD
                     delivered += 1
             elif target == food:
-                carrying[a] = True
-                rewarded[a] = True
+                flags = _CARRY | _REWARD
+            ants[k] = target | (new_heading << _CELL_BITS) | flags
         if evaporation != 1.0:
-            for c in range(cells):
-                to_food[c] *= evaporation
-            if not one_pheromone:
-                for c in range(cells):
-                    to_nest[c] *= evaporation
+            for b in range(n_blocks):
+                if dirty[b]:
+                    end = min((b + 1) * block_len, n_values)
+                    for i in range(b * block_len, end):
+                        pher[i] *= evaporation
         curve[t] = delivered
     return n_active, delivered, state
 
@@ -203,6 +234,8 @@ class AntWorld:
 
     ``reset(seed)`` puts every ant on the nest and seeds the random stream from the episode's
     generator; ``run(steps)`` advances and returns the cumulative deliveries after each step.
+    Ant views (``ant_xy``, ``last_xy``, ``carrying``, ``rewarded``) list the ants in the order
+    of their records: released ants first, in the order of the last step.
     """
 
     def __init__(self, task: AntsTask, policy: str = "climb"):
@@ -214,8 +247,9 @@ class AntWorld:
         self.hp = task.height + 2
         self.nest_cell = self.cell(*task.nest)
         self.food_cell = self.cell(*task.food)
-        self.offsets = neighbour_offsets(self.wp)
-        self.random_offsets = random_action_offsets(self.wp)
+        self.offsets = np.array([dy * self.wp + dx for dx, dy in NEIGHBOURS], dtype=np.int64)
+        self.moves = np.array([(r // 3 - 1) * self.wp + (r % 3 - 1) for r in range(9)]
+                              + [0] * 7, dtype=np.int64)
         self.blocked = np.ones((self.hp, self.wp), dtype=bool)
         self.blocked[1:-1, 1:-1] = task.obstacle_mask()
         self.reset(0)
@@ -225,15 +259,12 @@ class AntWorld:
         return (y + 1) * self.wp + (x + 1)
 
     def reset(self, seed: int) -> None:
-        task = self.task
-        self.pher = np.zeros((2, self.hp * self.wp), dtype=np.float64)
-        self.pher[:, self.blocked.ravel()] = -np.inf
-        n = task.ants
-        self.pos = np.full(n, self.nest_cell, dtype=np.int64)
-        self.last = np.full(n, -1, dtype=np.int64)
-        self.carrying = np.zeros(n, dtype=np.bool_)
-        self.rewarded = np.ones(n, dtype=np.bool_)
-        self.perm = np.zeros(n, dtype=np.int64)
+        cells = self.hp * self.wp
+        self.pher = np.zeros(2 * cells, dtype=np.float64)
+        self.pher.reshape(cells, 2)[self.blocked.ravel()] = -np.inf
+        self.dirty = np.zeros((cells >> _BLOCK_SHIFT) + 1, dtype=np.bool_)
+        self.ants = np.full(self.task.ants, pack_ant(self.nest_cell, NO_HEADING, False, True),
+                            dtype=np.int64)
         self.n_active = 0
         self.delivered = 0
         self.step_count = 0
@@ -241,14 +272,13 @@ class AntWorld:
 
     def run(self, steps: int) -> np.ndarray:
         """Advance ``steps`` steps; the total delivered after each of them (int64 array)."""
-        task = self.task
+        t = self.task
         curve = np.empty(int(steps), dtype=np.int64)
         self.n_active, self.delivered, state = run_steps(
-            self.pher, self.pos, self.last, self.carrying, self.rewarded, self.perm,
-            self.n_active, int(steps), self.wp, self.offsets, self.random_offsets,
-            self.nest_cell, self.food_cell, task.reward, task.cut_down, task.diagonal_factor, task.evaporation,
-            task.momentum, task.random_action, task.pheromones == "one", self.policy, self.rng_state,
-            self.delivered, curve)
+            self.pher, self.dirty, self.ants, self.n_active, int(steps), self.wp, self.offsets,
+            self.moves, self.nest_cell, self.food_cell, t.reward, t.cut_down, t.diagonal_factor,
+            t.evaporation, t.momentum, t.random_action, t.pheromones == "one", self.policy,
+            self.rng_state, self.delivered, curve)
         self.rng_state = np.uint64(state)  # stays uint64, so one compiled signature
         self.step_count += int(steps)
         return curve
@@ -257,32 +287,37 @@ class AntWorld:
     def set_grid(self, which: str, values) -> None:
         """Overwrite ``"to_food"`` or ``"to_nest"`` with a ``[height, width]`` array
         (obstacle cells stay blocked whatever ``values`` holds there)."""
-        row = {"to_food": TO_FOOD, "to_nest": TO_NEST}[which]
+        g = {"to_food": TO_FOOD, "to_nest": TO_NEST}[which]
         values = np.asarray(values, dtype=np.float64)
-        if values.shape != (self.task.height, self.task.width) or (values < 0).any():
+        if values.shape != (self.task.height, self.task.width) or not (values >= 0).all():
             raise ValueError("a grid is [height, width] of values >= 0")
-        grid = self.pher[row].reshape(self.hp, self.wp)
+        grid = self.pher.reshape(self.hp, self.wp, 2)[:, :, g]
         grid[1:-1, 1:-1] = values
         grid[self.blocked] = -np.inf
+        self.dirty[:] = True
 
     def put_ant(self, i: int, xy, carrying: bool = False, last=None,
                 rewarded: bool = False) -> None:
-        """Place ant ``i`` on cell ``xy`` with its state; ``last`` None: it has not moved."""
-        self.pos[i] = self.cell(*xy)
-        self.last[i] = -1 if last is None else self.cell(*last)
-        self.carrying[i] = carrying
-        self.rewarded[i] = rewarded
+        """Place ant ``i`` on cell ``xy`` with its state; ``last``: its previous cell (a
+        neighbour or ``xy`` itself), None if it has not moved."""
+        if last is None:
+            heading = NO_HEADING
+        else:
+            dx, dy = xy[0] - last[0], xy[1] - last[1]
+            if max(abs(dx), abs(dy)) > 1:
+                raise ValueError("an ant's previous cell is a neighbour of its cell or the cell")
+            heading = heading_code(dx, dy)
+        self.ants[i] = pack_ant(self.cell(*xy), heading, carrying, rewarded)
 
     def release(self, n: int) -> None:
         """Make the first ``n`` ants active now (the schedule adds one more per step)."""
-        self.perm[:n] = np.arange(n)
         self.n_active = int(n)
 
     # views for tests, rendering and analysis: unpadded, indexed [y, x], obstacles 0
-    def _grid(self, which: int) -> np.ndarray:
-        g = self.pher[which].reshape(self.hp, self.wp)[1:-1, 1:-1].copy()
-        g[np.isneginf(g)] = 0.0
-        return g
+    def _grid(self, g: int) -> np.ndarray:
+        grid = self.pher.reshape(self.hp, self.wp, 2)[1:-1, 1:-1, g].copy()
+        grid[np.isneginf(grid)] = 0.0
+        return grid
 
     @property
     def to_food(self) -> np.ndarray:
@@ -295,16 +330,29 @@ class AntWorld:
     @property
     def ant_xy(self) -> np.ndarray:
         """``(ants, 2)`` int array of (x, y)."""
-        y, x = np.divmod(self.pos, self.wp)
+        y, x = np.divmod(self.ants & _CELL_MASK, self.wp)
         return np.stack([x - 1, y - 1], axis=1)
+
+    @property
+    def headings(self) -> np.ndarray:
+        """Heading codes: the last move (dx, dy) = (h % 3 - 1, h // 3 - 1); 9: none yet."""
+        return (self.ants >> _CELL_BITS) & 15
 
     @property
     def last_xy(self) -> np.ndarray:
         """Previous cells (x, y); (-1, -1) for ants that have not acted yet."""
-        y, x = np.divmod(self.last, self.wp)
-        out = np.stack([x - 1, y - 1], axis=1)
-        out[self.last < 0] = -1
+        h = self.headings
+        out = self.ant_xy - np.stack([h % 3 - 1, h // 3 - 1], axis=1)
+        out[h == NO_HEADING] = -1
         return out
+
+    @property
+    def carrying(self) -> np.ndarray:
+        return (self.ants & _CARRY) != 0
+
+    @property
+    def rewarded(self) -> np.ndarray:
+        return (self.ants & _REWARD) != 0
 
 
 __all__ = ["AntWorld", "NEIGHBOURS", "POLICIES", "POLICY_CLIMB", "TO_FOOD", "TO_NEST",

@@ -1,0 +1,144 @@
+"""Running the ant world over seeds (:func:`simulate`) and timing it (:func:`bench`).
+
+Seed ``s`` of an episode seeds its random stream through
+:func:`evoforage.engine.rng.run_generator` (see :mod:`.prng`), so every figure here is
+reproducible from the task and the seeds.
+"""
+
+from __future__ import annotations
+
+import time
+from collections.abc import Sequence
+
+import numpy as np
+
+from .config import AntsTask
+from .world import AntWorld
+
+#: steps at which ``delivered`` is reported (those within the horizon)
+CHECKPOINTS = (500, 1000, 2000, 3000, 5000, 7500, 10_000)
+
+
+def seed_list(seeds: int | Sequence[int], first: int = 0) -> list[int]:
+    """``K`` means seeds ``first .. first + K - 1``; a sequence is taken as given."""
+    if isinstance(seeds, (int, np.integer)):
+        if seeds < 1:
+            raise ValueError(f"seeds must be >= 1 (got {seeds})")
+        return list(range(int(first), int(first) + int(seeds)))
+    out = [int(s) for s in seeds]
+    if not out:
+        raise ValueError("no seeds given")
+    return out
+
+
+def warm_up() -> None:
+    """Compile (or load from numba's cache) the step before anything is timed."""
+    w = AntWorld(AntsTask(width=5, height=5, nest=(3, 3), food=(1, 1), obstacles="none", ants=2))
+    w.run(3)
+
+
+def _mean_std(values) -> dict:
+    v = np.asarray(values, dtype=np.float64)
+    return {"mean": float(v.mean()), "std": float(v.std(ddof=1)) if len(v) > 1 else 0.0}
+
+
+def simulate(task: AntsTask, steps: int | None = None, seeds: int | Sequence[int] = 1,
+             first_seed: int = 0, keep_curves: bool = False) -> dict:
+    """Run ``steps`` (default: the task's) from reset for each seed.
+
+    Returns a JSON-ready dict: ``delivered`` at each step of :data:`CHECKPOINTS` within the
+    horizon (and at the last step) as ``{"mean", "std"}`` over seeds (sample std, 0 for one
+    seed); ``first_delivery_step`` likewise (over the seeds that delivered at all, with
+    ``per_seed`` giving ``None`` for the others); ``final_delivered`` per seed; and
+    ``steps_per_s`` / ``ant_steps_per_s`` of the compiled step (all seeds' steps over their
+    total run time, compilation excluded). With ``keep_curves`` it also holds ``curves``, an
+    ``(seeds, steps)`` int array of the total delivered after every step (not JSON).
+    """
+    steps = int(task.steps if steps is None else steps)
+    if steps < 1:
+        raise ValueError(f"steps must be >= 1 (got {steps})")
+    seeds = seed_list(seeds, first_seed)
+    warm_up()
+    world = AntWorld(task)
+    curves = np.empty((len(seeds), steps), dtype=np.int64)
+    elapsed = 0.0
+    for i, seed in enumerate(seeds):
+        world.reset(seed)
+        start = time.perf_counter()
+        curves[i] = world.run(steps)
+        elapsed += time.perf_counter() - start
+    marks = [m for m in CHECKPOINTS if m < steps] + [steps]
+    first = [int(np.argmax(c > 0)) + 1 if c[-1] > 0 else None for c in curves]
+    reached = [f for f in first if f is not None]
+    out = {
+        "task": task.name, "pheromones": task.pheromones, "obstacles": task.obstacles,
+        "ants": task.ants, "steps": steps, "seeds": seeds,
+        "delivered": {str(m): _mean_std(curves[:, m - 1]) for m in marks},
+        "first_delivery_step": {**(_mean_std(reached) if reached else
+                                   {"mean": None, "std": None}), "per_seed": first},
+        "final_delivered": [int(c[-1]) for c in curves],
+        "steps_per_s": len(seeds) * steps / elapsed,
+        "ant_steps_per_s": len(seeds) * active_ant_steps(task.ants, steps) / elapsed,
+    }
+    if keep_curves:
+        out["curves"] = curves
+    return out
+
+
+def active_ant_steps(ants: int, steps: int) -> int:
+    """Ant-steps of ``steps`` steps from reset with one more ant released each step."""
+    ramp = min(ants, steps)
+    return ramp * (ramp + 1) // 2 + max(steps - ants, 0) * ants
+
+
+def bench(steps: int = 10_000, ants: int = 1000, seed: int = 0, scaling: bool = True,
+          scaling_ants: Sequence[int] = (10_000, 100_000), scaling_grid: int = 1000,
+          scaling_ant_steps: int = 20_000_000, repeats: int = 3) -> dict:
+    """Timing of the compiled step.
+
+    * ``steps_per_s`` / ``ant_steps_per_s``: the default world with ``ants`` ants for ``steps``
+      steps from reset (staggered release included), best of ``repeats``;
+    * ``scaling``: a ``scaling_grid`` x ``scaling_grid`` grid without obstacles, nest and food
+      at 3/4 and 1/4 of the diagonal, every ant released at once on the nest, run for about
+      ``scaling_ant_steps`` ant-steps: ``ns_per_ant_step`` for ``ants`` and each of
+      ``scaling_ants``, and its ratio to the ``ants`` figure on the same grid.
+    """
+    warm_up()
+    task = AntsTask(ants=ants, steps=steps)
+    world = AntWorld(task)
+    best = np.inf
+    for _ in range(repeats):
+        world.reset(seed)
+        start = time.perf_counter()
+        world.run(steps)
+        best = min(best, time.perf_counter() - start)
+    out = {"ants": ants, "steps": steps, "seconds": best, "steps_per_s": steps / best,
+           "ant_steps_per_s": active_ant_steps(ants, steps) / best,
+           "ns_per_ant_step": 1e9 * best / active_ant_steps(ants, steps),
+           "delivered": int(world.delivered)}
+    if scaling:
+        g = int(scaling_grid)
+        rows = []
+        for n in (ants, *scaling_ants):
+            big = AntsTask(width=g, height=g, nest=(3 * g // 4, 3 * g // 4),
+                           food=(g // 4, g // 4), obstacles="none", ants=n)
+            w = AntWorld(big)
+            run = max(scaling_ant_steps // n, 10)
+            t = np.inf
+            for _ in range(repeats):
+                w.reset(seed)
+                w.release(n)
+                start = time.perf_counter()
+                w.run(run)
+                t = min(t, time.perf_counter() - start)
+            rows.append({"ants": n, "grid": g, "steps": run,
+                         "ns_per_ant_step": 1e9 * t / (run * n),
+                         "ant_steps_per_s": run * n / t})
+        base = rows[0]["ns_per_ant_step"]
+        for r in rows:
+            r["ratio_to_first"] = r["ns_per_ant_step"] / base
+        out["scaling"] = rows
+    return out
+
+
+__all__ = ["CHECKPOINTS", "active_ant_steps", "bench", "seed_list", "simulate"]
