@@ -42,6 +42,14 @@ def _mean_std(values) -> dict:
     return {"mean": float(v.mean()), "std": float(v.std(ddof=1)) if len(v) > 1 else 0.0}
 
 
+def _timed_run(world: AntWorld, steps: int) -> tuple[np.ndarray, float, float]:
+    """``world.run(steps)`` with its wall-clock and CPU (this thread) seconds: on a busy machine
+    the CPU time is the one that does not count other processes' turns."""
+    wall, cpu = time.perf_counter(), time.thread_time()
+    curve = world.run(steps)
+    return curve, time.perf_counter() - wall, time.thread_time() - cpu
+
+
 def simulate(task: AntsTask, steps: int | None = None, seeds: int | Sequence[int] = 1,
              first_seed: int = 0, keep_curves: bool = False) -> dict:
     """Run ``steps`` (default: the task's) from reset for each seed.
@@ -51,7 +59,7 @@ def simulate(task: AntsTask, steps: int | None = None, seeds: int | Sequence[int
     seed); ``first_delivery_step`` likewise (over the seeds that delivered at all, with
     ``per_seed`` giving ``None`` for the others); ``final_delivered`` per seed; and
     ``steps_per_s`` / ``ant_steps_per_s`` of the compiled step (all seeds' steps over their
-    total run time, compilation excluded). With ``keep_curves`` it also holds ``curves``, an
+    total run time, compilation excluded; ``cpu_...``: over this thread's CPU time). With ``keep_curves`` it also holds ``curves``, an
     ``(seeds, steps)`` int array of the total delivered after every step (not JSON).
     """
     steps = int(task.steps if steps is None else steps)
@@ -61,12 +69,11 @@ def simulate(task: AntsTask, steps: int | None = None, seeds: int | Sequence[int
     warm_up()
     world = AntWorld(task)
     curves = np.empty((len(seeds), steps), dtype=np.int64)
-    elapsed = 0.0
+    wall = cpu = 0.0
     for i, seed in enumerate(seeds):
         world.reset(seed)
-        start = time.perf_counter()
-        curves[i] = world.run(steps)
-        elapsed += time.perf_counter() - start
+        curves[i], w, c = _timed_run(world, steps)
+        wall, cpu = wall + w, cpu + c
     marks = [m for m in CHECKPOINTS if m < steps] + [steps]
     first = [int(np.argmax(c > 0)) + 1 if c[-1] > 0 else None for c in curves]
     reached = [f for f in first if f is not None]
@@ -77,8 +84,10 @@ def simulate(task: AntsTask, steps: int | None = None, seeds: int | Sequence[int
         "first_delivery_step": {**(_mean_std(reached) if reached else
                                    {"mean": None, "std": None}), "per_seed": first},
         "final_delivered": [int(c[-1]) for c in curves],
-        "steps_per_s": len(seeds) * steps / elapsed,
-        "ant_steps_per_s": len(seeds) * active_ant_steps(task.ants, steps) / elapsed,
+        "steps_per_s": len(seeds) * steps / wall,
+        "ant_steps_per_s": len(seeds) * active_ant_steps(task.ants, steps) / wall,
+        "cpu_steps_per_s": len(seeds) * steps / max(cpu, 1e-9),
+        "cpu_ant_steps_per_s": len(seeds) * active_ant_steps(task.ants, steps) / max(cpu, 1e-9),
     }
     if keep_curves:
         out["curves"] = curves
@@ -94,49 +103,45 @@ def active_ant_steps(ants: int, steps: int) -> int:
 def bench(steps: int = 10_000, ants: int = 1000, seed: int = 0, scaling: bool = True,
           scaling_ants: Sequence[int] = (10_000, 100_000), scaling_grid: int = 1000,
           scaling_ant_steps: int = 20_000_000, repeats: int = 3) -> dict:
-    """Timing of the compiled step.
+    """Timing of the compiled step, best of ``repeats`` runs, by wall clock and by CPU time.
 
-    * ``steps_per_s`` / ``ant_steps_per_s``: the default world with ``ants`` ants for ``steps``
-      steps from reset (staggered release included), best of ``repeats``;
+    * ``steps_per_s`` / ``ant_steps_per_s`` (and ``cpu_...``): the default world with ``ants``
+      ants for ``steps`` steps from reset, staggered release included;
     * ``scaling``: a ``scaling_grid`` x ``scaling_grid`` grid without obstacles, nest and food
       at 3/4 and 1/4 of the diagonal, every ant released at once on the nest, run for about
-      ``scaling_ant_steps`` ant-steps: ``ns_per_ant_step`` for ``ants`` and each of
-      ``scaling_ants``, and its ratio to the ``ants`` figure on the same grid.
+      ``scaling_ant_steps`` ant-steps: ``ns_per_ant_step`` (CPU) for each of
+      ``scaling_ants``, and its ratio to the default world's figure.
     """
     warm_up()
-    task = AntsTask(ants=ants, steps=steps)
-    world = AntWorld(task)
-    best = np.inf
+    world = AntWorld(AntsTask(ants=ants, steps=steps))
+    wall = cpu = np.inf
     for _ in range(repeats):
         world.reset(seed)
-        start = time.perf_counter()
-        world.run(steps)
-        best = min(best, time.perf_counter() - start)
-    out = {"ants": ants, "steps": steps, "seconds": best, "steps_per_s": steps / best,
-           "ant_steps_per_s": active_ant_steps(ants, steps) / best,
-           "ns_per_ant_step": 1e9 * best / active_ant_steps(ants, steps),
-           "delivered": int(world.delivered)}
+        _, w, c = _timed_run(world, steps)
+        wall, cpu = min(wall, w), min(cpu, c)
+    work = active_ant_steps(ants, steps)
+    out = {"ants": ants, "steps": steps, "delivered": int(world.delivered),
+           "wall_seconds": wall, "cpu_seconds": cpu,
+           "steps_per_s": steps / wall, "ant_steps_per_s": work / wall,
+           "cpu_steps_per_s": steps / cpu, "cpu_ant_steps_per_s": work / cpu,
+           "ns_per_ant_step": 1e9 * cpu / work}
     if scaling:
         g = int(scaling_grid)
         rows = []
-        for n in (ants, *scaling_ants):
+        for n in scaling_ants:
             big = AntsTask(width=g, height=g, nest=(3 * g // 4, 3 * g // 4),
                            food=(g // 4, g // 4), obstacles="none", ants=n)
             w = AntWorld(big)
             run = max(scaling_ant_steps // n, 10)
-            t = np.inf
+            c_best = np.inf
             for _ in range(repeats):
                 w.reset(seed)
                 w.release(n)
-                start = time.perf_counter()
-                w.run(run)
-                t = min(t, time.perf_counter() - start)
-            rows.append({"ants": n, "grid": g, "steps": run,
-                         "ns_per_ant_step": 1e9 * t / (run * n),
-                         "ant_steps_per_s": run * n / t})
-        base = rows[0]["ns_per_ant_step"]
-        for r in rows:
-            r["ratio_to_first"] = r["ns_per_ant_step"] / base
+                c_best = min(c_best, _timed_run(w, run)[2])
+            ns = 1e9 * c_best / (run * n)
+            rows.append({"ants": n, "grid": g, "steps": run, "ns_per_ant_step": ns,
+                         "cpu_ant_steps_per_s": run * n / c_best,
+                         "ratio_to_default": ns / out["ns_per_ant_step"]})
         out["scaling"] = rows
     return out
 

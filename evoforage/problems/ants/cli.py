@@ -1,0 +1,139 @@
+"""``evoforage ants ...`` subcommands.
+
+Wire into the main parser with::
+
+    from evoforage.problems.ants.cli import register
+    register(subparsers)          # adds "ants" with "simulate"
+    args = parser.parse_args(); sys.exit(args.func(args))
+
+Each handler is ``(args) -> int``; bad input prints one line on stderr and returns 2. Heavy
+imports (numba, matplotlib) happen inside the handlers, so registering costs nothing.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+from pathlib import Path
+from typing import Any
+
+IMAGE_SUFFIXES = (".png", ".gif", ".jpg", ".jpeg", ".svg", ".pdf")
+
+
+class _BadInput(Exception):
+    pass
+
+
+def _int_option(value: Any, flag: str, minimum: int) -> int:
+    """Integer options are parsed here rather than by argparse so that every bad input takes
+    the same path: one line on stderr, exit code 2."""
+    try:
+        number = value if isinstance(value, int) else int(str(value).strip())
+    except ValueError:
+        raise _BadInput(f"{flag} must be an integer (got {value!r})") from None
+    if number < minimum:
+        raise _BadInput(f"{flag} must be >= {minimum} (got {number})")
+    return number
+
+
+def _output_path(value: str | None, flag: str, suffixes: tuple[str, ...]) -> Path | None:
+    if value is None:
+        return None
+    path = Path(value)
+    if path.suffix.lower() not in suffixes:
+        raise _BadInput(f"{flag} must end in one of {', '.join(suffixes)} (got {value!r})")
+    if not path.parent.exists():
+        raise _BadInput(f"{flag}: directory {str(path.parent)!r} does not exist")
+    return path
+
+
+def register(subparsers: Any) -> argparse.ArgumentParser:
+    """Add the ``ants`` subcommand (with ``simulate``)."""
+    p = subparsers.add_parser(
+        "ants", help="pheromone foraging on a grid (MASON's antsforage demo)",
+        description="Two-pheromone ant foraging (Panait & Luke 2004), as in MASON's "
+                    "antsforage demo.")
+    sub = p.add_subparsers(dest="ants_command", metavar="{simulate}")
+    p.set_defaults(func=_no_subcommand)
+
+    s = sub.add_parser("simulate", help="run the hand-coded ants over seeds",
+                       description="Run the world from reset for each seed; report food "
+                                   "delivered at fixed steps (mean and std over seeds).")
+    s.add_argument("task", nargs="?", default=None, metavar="TASK.yaml",
+                   help="task file, or a shipped task (default, one-pheromone); "
+                        "default: the demo's parameters")
+    s.add_argument("--steps", default=None, help="steps per episode (default: the task's)")
+    s.add_argument("--seeds", default=1, help="number of seeds (default 1)")
+    s.add_argument("--seed", default=0, help="first seed (default 0)")
+    s.add_argument("--json", action="store_true", help="print one JSON object")
+    s.add_argument("--render", default=None, metavar="OUT.png|gif",
+                   help="picture of the first seed's last step, or a GIF of its episode")
+    s.add_argument("--plot", default=None, metavar="CURVE.png",
+                   help="food delivered over steps, mean and band over seeds")
+    s.set_defaults(func=cmd_simulate)
+    return p
+
+
+def _no_subcommand(args: argparse.Namespace) -> int:
+    print("evoforage ants: error: choose a subcommand: simulate", file=sys.stderr)
+    return 2
+
+
+def _fail(msg: str) -> int:
+    print(f"evoforage ants: error: {msg}", file=sys.stderr)
+    return 2
+
+
+def cmd_simulate(args: argparse.Namespace) -> int:
+    """``evoforage ants simulate``."""
+    from evoforage.config import ConfigError
+
+    from .config import load_task
+
+    try:
+        seeds = _int_option(args.seeds, "--seeds", 1)
+        first = _int_option(args.seed, "--seed", 0)
+        render = _output_path(args.render, "--render", IMAGE_SUFFIXES)
+        plot = _output_path(args.plot, "--plot", IMAGE_SUFFIXES[:1] + IMAGE_SUFFIXES[2:])
+        task = load_task(args.task)
+        steps = task.steps if args.steps is None else _int_option(args.steps, "--steps", 1)
+    except (ConfigError, _BadInput) as err:
+        return _fail(str(err))
+
+    from .render import plot_delivery, render_episode
+    from .simulate import simulate
+
+    result = simulate(task, steps, seeds, first_seed=first, keep_curves=plot is not None)
+    try:
+        if plot is not None:
+            plot_delivery({f"{task.name} ({task.pheromones} pheromone"
+                           f"{'s' if task.pheromones == 'two' else ''})": result.pop("curves")},
+                          plot)
+            result["plot"] = str(plot)
+        if render is not None:
+            render_episode(task, result["seeds"][0], steps, render)
+            result["render"] = str(render)
+    except OSError as err:
+        return _fail(f"cannot write a picture: {err}")
+    if args.json:
+        print(json.dumps(result))
+        return 0
+    print(f"{task.name}: {task.ants} ants, {task.pheromones} pheromone(s), obstacles "
+          f"{task.obstacles}; {steps} steps x {seeds} seed(s) from seed {first}")
+    print("  step      delivered (mean ± std)")
+    for step, d in result["delivered"].items():
+        print(f"  {int(step):>6}  {d['mean']:12.1f} ± {d['std']:.1f}")
+    first_step = result["first_delivery_step"]
+    if first_step["mean"] is None:
+        print("  no food delivered")
+    else:
+        print(f"  first delivery at step {first_step['mean']:.1f} ± {first_step['std']:.1f}")
+    print(f"  {result['steps_per_s']:,.0f} steps/s ({result['ant_steps_per_s']:,.0f} ant-steps/s)")
+    for key in ("plot", "render"):
+        if key in result:
+            print(f"  {key} written to {result[key]}")
+    return 0
+
+
+__all__ = ["cmd_simulate", "register"]

@@ -1,0 +1,133 @@
+"""Pictures of the ant world: the grids and ants at one step (PNG), an episode (GIF), and the
+delivery curve over seeds.
+
+Both pheromones are drawn at once as two colour channels on a log scale: to-food in green,
+to-nest in blue (cells holding both are cyan), from ``value_max * 10**-decades`` (black) to
+``value_max`` (full), ``value_max`` being the deposit's fixed point ``reward / (1 - cut_down)``
+so that every frame of a GIF shares one scale. Obstacles are grey, the nest a magenta square,
+the food an orange one, ants white dots and carrying ants red ones. The y axis points down,
+as in MASON's display of the demo.
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import matplotlib
+
+matplotlib.use("Agg")
+import matplotlib.pyplot as plt  # noqa: E402
+import numpy as np  # noqa: E402
+from matplotlib.animation import PillowWriter  # noqa: E402
+from matplotlib.patches import Rectangle  # noqa: E402
+
+from .config import AntsTask  # noqa: E402
+from .world import AntWorld  # noqa: E402
+
+COLOURS = {"obstacle": (0.45, 0.45, 0.45), "nest": "#ff3df5", "food": "#ff9d00",
+           "ant": "white", "carrier": "#ff2a2a"}
+
+
+def log_channel(values: np.ndarray, value_max: float, decades: float = 6.0) -> np.ndarray:
+    """Values mapped to [0, 1] on a log scale: 0 at or below ``value_max * 10**-decades``."""
+    with np.errstate(divide="ignore"):
+        level = np.log10(np.maximum(values, 0.0) / value_max)
+    return np.clip(1.0 + level / decades, 0.0, 1.0)
+
+
+def field_image(world, decades: float = 6.0) -> np.ndarray:
+    """``[height, width, 3]`` RGB: to-food green, to-nest blue, obstacles grey."""
+    task = world.task
+    vmax = task.reward / (1.0 - task.cut_down) if task.cut_down < 1 else task.reward * 10
+    img = np.zeros((task.height, task.width, 3))
+    img[..., 1] = log_channel(world.to_food, vmax, decades)
+    img[..., 2] = log_channel(world.to_nest, vmax, decades)
+    img[task.obstacle_mask()] = COLOURS["obstacle"]
+    return img
+
+
+def _draw(ax, world, decades: float, title: str) -> None:
+    task = world.task
+    ax.clear()
+    ax.imshow(field_image(world, decades), origin="upper", interpolation="nearest",
+              extent=(-0.5, task.width - 0.5, task.height - 0.5, -0.5))
+    side = max(task.width, task.height) / 50
+    for site, colour in ((task.nest, COLOURS["nest"]), (task.food, COLOURS["food"])):
+        ax.add_patch(Rectangle((site[0] - side / 2, site[1] - side / 2), side, side, fill=False,
+                               ec=colour, lw=2, zorder=4))
+    xy = world.ant_xy
+    carrying = world.carrying
+    size = max(1.0, 4000 / max(task.width * task.height, 1) ** 0.5 / 10)
+    ax.scatter(xy[~carrying, 0], xy[~carrying, 1], s=size, c=COLOURS["ant"], lw=0, zorder=3)
+    ax.scatter(xy[carrying, 0], xy[carrying, 1], s=size, c=COLOURS["carrier"], lw=0, zorder=3)
+    ax.set_xlim(-0.5, task.width - 0.5)
+    ax.set_ylim(task.height - 0.5, -0.5)
+    ax.set_xticks([])
+    ax.set_yticks([])
+    ax.set_title(title or f"{task.name} · step {world.step_count} · delivered {world.delivered}",
+                 fontsize=9)
+
+
+def render_png(world, path: str | Path, title: str = "", decades: float = 6.0) -> None:
+    """The world as it is now."""
+    fig, ax = plt.subplots(figsize=(6, 6), dpi=110)
+    _draw(ax, world, decades, title)
+    fig.tight_layout()
+    fig.savefig(path)
+    plt.close(fig)
+
+
+def render_gif(task: AntsTask, seed: int, steps: int, path: str | Path, frames: int = 50,
+               fps: int = 10, decades: float = 6.0) -> AntWorld:
+    """Run one episode from reset, drawing ``frames`` evenly spaced steps; returns the world."""
+    world = AntWorld(task)
+    world.reset(seed)
+    marks = np.unique(np.linspace(0, steps, frames + 1).round().astype(int))[1:]
+    fig, ax = plt.subplots(figsize=(5, 5), dpi=80)
+    writer = PillowWriter(fps=fps)
+    with writer.saving(fig, str(path), dpi=80):
+        for mark in marks:
+            world.run(int(mark) - world.step_count)
+            _draw(ax, world, decades, "")
+            writer.grab_frame()
+    plt.close(fig)
+    return world
+
+
+def render_episode(task: AntsTask, seed: int, steps: int, path: str | Path) -> AntWorld:
+    """A ``.gif`` of the episode or a picture (``.png`` or any other format matplotlib
+    writes) of its last step."""
+    if Path(path).suffix.lower() == ".gif":
+        return render_gif(task, seed, steps, path)
+    world = AntWorld(task)
+    world.reset(seed)
+    world.run(steps)
+    render_png(world, path)
+    return world
+
+
+def plot_delivery(curves: dict[str, np.ndarray], path: str | Path, title: str = "") -> None:
+    """Food delivered over steps: for each label an ``(seeds, steps)`` array, drawn as its mean
+    with a band of one standard deviation over seeds."""
+    fig, ax = plt.subplots(figsize=(6.4, 4), dpi=110)
+    for label, c in curves.items():
+        c = np.asarray(c, dtype=np.float64)
+        steps = np.arange(1, c.shape[1] + 1)
+        mean = c.mean(axis=0)
+        std = c.std(axis=0, ddof=1) if c.shape[0] > 1 else np.zeros_like(mean)
+        line, = ax.plot(steps, mean, lw=1.5, label=f"{label} ({c.shape[0]} seeds)")
+        ax.fill_between(steps, mean - std, mean + std, color=line.get_color(), alpha=0.25, lw=0)
+    ax.set_xlabel("step")
+    ax.set_ylabel("food delivered")
+    ax.set_xlim(0, max(np.asarray(c).shape[1] for c in curves.values()))
+    ax.set_ylim(bottom=0)
+    ax.grid(alpha=0.3)
+    ax.legend(loc="upper left", fontsize=8)
+    ax.set_title(title or "food delivered (mean ± 1 std over seeds)", fontsize=9)
+    fig.tight_layout()
+    fig.savefig(path)
+    plt.close(fig)
+
+
+__all__ = ["field_image", "log_channel", "plot_delivery", "render_episode", "render_gif",
+           "render_png"]

@@ -1,0 +1,132 @@
+"""``evoforage ants simulate`` (through ``register`` on a parser of our own), ``simulate`` and
+the pictures."""
+
+from __future__ import annotations
+
+import argparse
+import json
+
+import numpy as np
+import pytest
+
+from evoforage.problems.ants.cli import register
+from evoforage.problems.ants.config import AntsTask
+from evoforage.problems.ants.render import field_image, plot_delivery, render_png
+from evoforage.problems.ants.simulate import active_ant_steps, bench, simulate
+from evoforage.problems.ants.world import AntWorld
+
+PNG = b"\x89PNG\r\n\x1a\n"
+
+
+def run_cli(argv):
+    p = argparse.ArgumentParser(prog="evoforage")
+    register(p.add_subparsers(dest="command"))
+    args = p.parse_args(argv)
+    return args.func(args)
+
+
+@pytest.mark.parametrize("argv, message", [
+    (["ants"], "choose a subcommand"),
+    (["ants", "simulate", "--steps", "0"], "--steps must be >= 1"),
+    (["ants", "simulate", "--steps", "ten"], "--steps must be an integer"),
+    (["ants", "simulate", "--seeds", "0"], "--seeds must be >= 1"),
+    (["ants", "simulate", "--seed", "-1"], "--seed must be >= 0"),
+    (["ants", "simulate", "nowhere.yaml"], "cannot read file"),
+    (["ants", "simulate", "--render", "out.bmp"], "--render must end in"),
+    (["ants", "simulate", "--plot", "out.gif"], "--plot must end in"),
+    (["ants", "simulate", "--plot", "/no/such/dir/curve.png"], "does not exist"),
+])
+def test_bad_input_is_one_line_and_exit_2(capsys, argv, message):
+    assert run_cli(argv) == 2
+    err = capsys.readouterr().err
+    assert message in err and err.count("\n") == 1 and "Traceback" not in err
+
+
+def test_bad_task_file_names_file_line_field(tmp_path, capsys):
+    task = tmp_path / "bad.yaml"
+    task.write_text("ants: 10\nmomentum: 1.5\n")
+    assert run_cli(["ants", "simulate", str(task)]) == 2
+    assert f"{task}:2: momentum" in capsys.readouterr().err
+
+
+def test_simulate_json_plot_and_render(tmp_path, capsys):
+    task = tmp_path / "small.yaml"
+    task.write_text("ants: 200\nsteps: 1500\n")
+    curve, picture = tmp_path / "curve.png", tmp_path / "last.png"
+    argv = ["ants", "simulate", str(task), "--steps", "1200", "--seeds", "2", "--seed", "3",
+            "--json", "--plot", str(curve), "--render", str(picture)]
+    assert run_cli(argv) == 0
+    out = json.loads(capsys.readouterr().out)
+    assert out["seeds"] == [3, 4] and out["steps"] == 1200 and out["ants"] == 200
+    assert list(out["delivered"]) == ["500", "1000", "1200"]
+    direct = simulate(AntsTask(ants=200), 1200, [3, 4])
+    assert out["delivered"] == direct["delivered"]          # the same episodes
+    assert out["final_delivered"] == direct["final_delivered"]
+    assert out["delivered"]["1200"]["mean"] == np.mean(out["final_delivered"])
+    assert out["steps_per_s"] > 0 and out["cpu_steps_per_s"] > 0
+    assert curve.read_bytes()[:8] == PNG and picture.read_bytes()[:8] == PNG
+
+
+def test_simulate_text_and_gif(tmp_path, capsys):
+    gif = tmp_path / "episode.gif"
+    assert run_cli(["ants", "simulate", "one-pheromone", "--steps", "60", "--render",
+                    str(gif)]) == 0
+    text = capsys.readouterr().out
+    assert "one-pheromone" in text and "no food delivered" in text
+    assert gif.read_bytes()[:6] == b"GIF89a"
+
+
+def test_simulate_statistics_follow_the_curves():
+    r = simulate(AntsTask(ants=300), 2100, 3, keep_curves=True)
+    curves = r["curves"]
+    assert curves.shape == (3, 2100) and (np.diff(curves, axis=1) >= 0).all()
+    for step in (500, 1000, 2000, 2100):
+        column = curves[:, step - 1]
+        assert r["delivered"][str(step)]["mean"] == column.mean()
+        assert r["delivered"][str(step)]["std"] == pytest.approx(column.std(ddof=1))
+    for c, first in zip(curves, r["first_delivery_step"]["per_seed"]):
+        assert first is not None and c[first - 1] > 0 and (first == 1 or c[first - 2] == 0)
+    assert r == {**simulate(AntsTask(ants=300), 2100, 3, keep_curves=True),
+                 "curves": r["curves"], "steps_per_s": r["steps_per_s"],
+                 "ant_steps_per_s": r["ant_steps_per_s"],
+                 "cpu_steps_per_s": r["cpu_steps_per_s"],
+                 "cpu_ant_steps_per_s": r["cpu_ant_steps_per_s"]}
+
+
+def test_active_ant_steps_counts_the_staggered_release():
+    assert active_ant_steps(3, 5) == 1 + 2 + 3 + 3 + 3
+    assert active_ant_steps(10, 4) == 1 + 2 + 3 + 4
+
+
+def test_bench_reports_rates():
+    b = bench(steps=300, ants=100, scaling_ants=(500,), scaling_grid=200,
+              scaling_ant_steps=20_000, repeats=1)
+    assert b["steps_per_s"] > 0 and b["cpu_ant_steps_per_s"] > 0
+    assert b["ant_steps_per_s"] == pytest.approx(b["steps_per_s"] * active_ant_steps(100, 300) / 300)
+    (row,) = b["scaling"]
+    assert row["ants"] == 500 and row["grid"] == 200 and row["ratio_to_default"] > 0
+
+
+def test_field_image_channels_and_log_scale(tmp_path):
+    task = AntsTask(width=9, height=7, nest=(8, 6), food=(0, 0), obstacles="none", ants=3)
+    w = AntWorld(task)
+    food, nest = np.zeros((7, 9)), np.zeros((7, 9))
+    food[1, 2] = 10.0            # the fixed point reward / (1 - cut_down): full green
+    nest[3, 4] = 10.0 * 1e-3     # three of six decades down: half blue
+    nest[5, 5] = 1e-9            # below the scale: black
+    w.set_grid("to_food", food)
+    w.set_grid("to_nest", nest)
+    img = field_image(w)
+    assert tuple(img[1, 2]) == (0.0, 1.0, 0.0)
+    assert img[3, 4, 2] == pytest.approx(0.5) and img[3, 4, 1] == 0.0
+    assert not img[5, 5].any()
+    render_png(w, tmp_path / "x.png")
+    assert (tmp_path / "x.png").read_bytes()[:8] == PNG
+    plot_delivery({"a": np.array([[0, 1, 3]]), "b": np.array([[0, 0, 1], [0, 2, 2]])},
+                  tmp_path / "c.png")
+    assert (tmp_path / "c.png").read_bytes()[:8] == PNG
+
+
+def test_field_image_greys_obstacles():
+    img = field_image(AntWorld(AntsTask(ants=1)))
+    assert tuple(img[25, 45]) == (0.45, 0.45, 0.45) and not img[75, 75].any()
