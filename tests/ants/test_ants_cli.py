@@ -100,7 +100,7 @@ def test_active_ant_steps_counts_the_staggered_release():
 
 def test_bench_reports_rates():
     b = bench(steps=300, ants=100, scaling_ants=(500,), scaling_grid=200,
-              scaling_ant_steps=20_000, repeats=1)
+              scaling_ant_steps=20_000, scaling_warmup=50, repeats=1)
     assert b["steps_per_s"] > 0 and b["cpu_ant_steps_per_s"] > 0
     assert b["ant_steps_per_s"] == pytest.approx(b["steps_per_s"] * active_ant_steps(100, 300) / 300)
     (row,) = b["scaling"]

@@ -58,8 +58,8 @@ def assert_same(a, b):
     assert int(a.rng_state) == b.rng.state
 
 
-def run_both(task, seed, steps):
-    a, b = AntWorld(task), ReferenceWorld(task)
+def run_both(task, seed, steps, evaporation="lazy"):
+    a, b = AntWorld(task, evaporation=evaporation), ReferenceWorld(task)
     a.reset(seed)
     b.reset(seed)
     assert np.array_equal(a.run(steps), b.run(steps))
@@ -68,22 +68,37 @@ def run_both(task, seed, steps):
 
 
 @pytest.mark.parametrize("seed", [0, 7])
-def test_equal_100_ants_300_steps(seed):
-    run_both(AntsTask(ants=100), seed, 300)
+@pytest.mark.parametrize("evaporation", ["lazy", "sweep"])
+def test_equal_100_ants_300_steps(seed, evaporation):
+    run_both(AntsTask(ants=100), seed, 300, evaporation)
 
 
 def test_equal_default_world_150_steps():
     run_both(AntsTask(), 1, 150)
 
 
+def test_lazy_and_sweep_evaporation_agree_over_a_long_run():
+    task = AntsTask(ants=400)
+    lazy, sweep = AntWorld(task), AntWorld(task, evaporation="sweep")
+    for w in (lazy, sweep):
+        w.reset(11)
+    for chunk in (1, 999, 1500, 2500):            # views in between sync the lazy grids
+        assert np.array_equal(lazy.run(chunk), sweep.run(chunk))
+        assert np.array_equal(lazy.to_food, sweep.to_food)
+        assert np.array_equal(lazy.to_nest, sweep.to_nest)
+    assert lazy.delivered > 1000 and np.array_equal(lazy.ants, sweep.ants)
+
+
 @pytest.mark.parametrize("fields", [
     dict(pheromones="two"), dict(pheromones="one"),
     dict(random_action=0.4, momentum=0.3, evaporation=0.99, reward=2.5, cut_down=0.8),
+    dict(evaporation=1.0, diagonal_cut_down=0.5),
 ])
-def test_equal_small_world_with_deliveries(fields):
+@pytest.mark.parametrize("evaporation", ["lazy", "sweep"])
+def test_equal_small_world_with_deliveries(fields, evaporation):
     task = AntsTask(width=30, height=20, nest=(25, 15), food=(3, 4), obstacles="none", ants=60,
                     **fields)
-    a = run_both(task, 5, 1500)
+    a = run_both(task, 5, 1500, evaporation)
     assert a.delivered > 20                     # the horizon exercises carrying and delivery
 
 

@@ -9,6 +9,7 @@ from __future__ import annotations
 
 import math
 from collections import Counter
+from functools import partial
 
 import numpy as np
 import pytest
@@ -17,7 +18,8 @@ from evoforage.problems.ants.config import AntsTask
 from evoforage.problems.ants.reference import ReferenceWorld
 from evoforage.problems.ants.world import AntWorld
 
-IMPLEMENTATIONS = {"compiled": AntWorld, "reference": ReferenceWorld}
+IMPLEMENTATIONS = {"compiled": AntWorld, "compiled-sweep": partial(AntWorld, evaporation="sweep"),
+                   "reference": ReferenceWorld}
 TINY = dict(width=7, height=7, nest=(6, 6), food=(0, 6), obstacles="none", ants=1,
             evaporation=1.0, momentum=0.0, random_action=0.0)
 DIAG = 0.9 ** math.sqrt(2.0)

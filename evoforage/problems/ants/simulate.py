@@ -102,25 +102,30 @@ def active_ant_steps(ants: int, steps: int) -> int:
 
 def bench(steps: int = 10_000, ants: int = 1000, seed: int = 0, scaling: bool = True,
           scaling_ants: Sequence[int] = (10_000, 100_000), scaling_grid: int = 1000,
-          scaling_ant_steps: int = 20_000_000, repeats: int = 3) -> dict:
+          scaling_ant_steps: int = 10_000_000, scaling_warmup: int = 1000,
+          repeats: int = 3, evaporation: str = "lazy") -> dict:
     """Timing of the compiled step, best of ``repeats`` runs, by wall clock and by CPU time.
 
     * ``steps_per_s`` / ``ant_steps_per_s`` (and ``cpu_...``): the default world with ``ants``
       ants for ``steps`` steps from reset, staggered release included;
     * ``scaling``: a ``scaling_grid`` x ``scaling_grid`` grid without obstacles, nest and food
-      at 3/4 and 1/4 of the diagonal, every ant released at once on the nest, run for about
-      ``scaling_ant_steps`` ant-steps: ``ns_per_ant_step`` (CPU) for each of
-      ``scaling_ants``, and its ratio to the default world's figure.
+      at 3/4 and 1/4 of the diagonal, every ant released at once on the nest and left to
+      spread for ``scaling_warmup`` steps, then timed for about ``scaling_ant_steps``
+      ant-steps: ``ns_per_ant_step`` (CPU) for each of ``scaling_ants``, and its ratio to the
+      default world's figure.
+
+    ``evaporation`` is the world's evaporation mode (``lazy`` or ``sweep``: the same bits).
     """
     warm_up()
-    world = AntWorld(AntsTask(ants=ants, steps=steps))
+    world = AntWorld(AntsTask(ants=ants, steps=steps), evaporation=evaporation)
     wall = cpu = np.inf
     for _ in range(repeats):
         world.reset(seed)
         _, w, c = _timed_run(world, steps)
         wall, cpu = min(wall, w), min(cpu, c)
     work = active_ant_steps(ants, steps)
-    out = {"ants": ants, "steps": steps, "delivered": int(world.delivered),
+    out = {"ants": ants, "steps": steps, "evaporation": evaporation,
+           "delivered": int(world.delivered),
            "wall_seconds": wall, "cpu_seconds": cpu,
            "steps_per_s": steps / wall, "ant_steps_per_s": work / wall,
            "cpu_steps_per_s": steps / cpu, "cpu_ant_steps_per_s": work / cpu,
@@ -131,15 +136,17 @@ def bench(steps: int = 10_000, ants: int = 1000, seed: int = 0, scaling: bool = 
         for n in scaling_ants:
             big = AntsTask(width=g, height=g, nest=(3 * g // 4, 3 * g // 4),
                            food=(g // 4, g // 4), obstacles="none", ants=n)
-            w = AntWorld(big)
+            w = AntWorld(big, evaporation=evaporation)
             run = max(scaling_ant_steps // n, 10)
             c_best = np.inf
             for _ in range(repeats):
                 w.reset(seed)
                 w.release(n)
+                w.run(scaling_warmup)
                 c_best = min(c_best, _timed_run(w, run)[2])
             ns = 1e9 * c_best / (run * n)
-            rows.append({"ants": n, "grid": g, "steps": run, "ns_per_ant_step": ns,
+            rows.append({"ants": n, "grid": g, "warmup_steps": scaling_warmup, "steps": run,
+                         "ns_per_ant_step": ns,
                          "cpu_ant_steps_per_s": run * n / c_best,
                          "ratio_to_default": ns / out["ns_per_ant_step"]})
         out["scaling"] = rows

@@ -40,9 +40,13 @@ the demo, is held equal to this one in tests):
   (the tie among the best, drawn once as the scan ends where the demo draws as it scans: the
   same uniform choice; momentum or random action; the random direction), so the scan is
   free of branches.
-* **Evaporation** multiplies only blocks of the grid that have ever been deposited on: every
-  other cell is 0 or ``-inf``, which multiplication leaves unchanged, so skipping them is
-  exact (the demo's "lazy" alternative, one global scale factor, is not: its roundings differ).
+* **Evaporation** is lazy but exact: a block of 32 cells is brought up to date (each value
+  multiplied once per step it missed, in order, in registers) only when an ant is about to
+  read it, and every block when the grids are viewed. A block never deposited on holds only
+  0 and ``-inf``, which multiplication leaves alone, so it is skipped. ``evaporation="sweep"``
+  instead multiplies the deposited-on blocks after every step, as the demo does. A single
+  global scale factor (the usual lazy trick) is not used: its roundings differ from the
+  demo's.
 
 Move selection is a separate kernel chosen by ``policy`` (only ``POLICY_CLIMB`` so far), so a
 different policy (an evolved one) can replace the hand-coded "climb the other pheromone" rule
@@ -58,6 +62,7 @@ from .config import AntsTask
 from .prng import bernoulli, bounded, seed_state
 
 TO_FOOD, TO_NEST = 0, 1
+EVAPORATION_MODES = ("lazy", "sweep")
 POLICY_CLIMB = 0
 POLICIES = {"climb": POLICY_CLIMB}
 
@@ -167,23 +172,53 @@ def _climb(pher, g, p, heading, offsets, moves, momentum, random_action, state):
     return p + offsets[d], d + (d >= STAY), state  # neighbour d is heading d (d < 4), d + 1
 
 
+_VALUE_SHIFT = _BLOCK_SHIFT + 1
+_BLOCK_VALUES = 1 << _VALUE_SHIFT
+
+
+@njit(cache=True, error_model="numpy")
+def _catch_up(pher, stamps, dirty, b, clock, evaporation):
+    """Bring block ``b`` to ``clock`` evaporations: each value multiplied once per missed step,
+    in order, exactly as a sweep each step would have. A block never deposited on holds only
+    0 and -inf, which multiplication leaves alone."""
+    if dirty[b] and evaporation != 1.0:
+        lo = b * _BLOCK_VALUES
+        hi = min(lo + _BLOCK_VALUES, pher.shape[0])
+        for _ in range(clock - stamps[b]):
+            for i in range(lo, hi):
+                pher[i] *= evaporation
+    stamps[b] = clock
+
+
+@njit(cache=True, error_model="numpy")
+def sync_blocks(pher, stamps, dirty, clock, evaporation):
+    """Bring every block to ``clock`` (before the grids are read from outside)."""
+    for b in range(stamps.shape[0]):
+        if stamps[b] != clock:
+            _catch_up(pher, stamps, dirty, b, clock, evaporation)
+
+
 # error_model="numpy": no ZeroDivisionError paths (the modulo in ``bounded`` never sees 0),
 # which would keep numba from pruning reference counting out of the ant loop
 @njit(cache=True, error_model="numpy")
-def run_steps(pher, dirty, ants, n_active, steps, wp, offsets, moves, nest, food, reward, cut,
-              diag, evaporation, momentum, random_action, one_pheromone, policy, rng_state,
-              delivered, curve):
-    """Advance ``steps`` steps in place. Returns ``(n_active, delivered, rng_state)``;
+def run_steps(pher, dirty, stamps, clock, lazy, ants, n_active, steps, wp, offsets, moves, nest,
+              food, reward, cut, diag, evaporation, momentum, random_action, one_pheromone,
+              policy, rng_state, delivered, curve):
+    """Advance ``steps`` steps in place. Returns ``(n_active, delivered, clock, rng_state)``;
     ``curve[t]`` is the total delivered after the t-th of these steps.
 
-    ``pher``: interleaved padded grids; ``dirty``: per block of cells, whether it was ever
-    deposited on; ``ants``: packed records, the first ``n_active`` released."""
+    ``pher``: interleaved padded grids; ``dirty``: per block of cells, whether a deposit ever
+    left a value > 0 in it; ``ants``: packed records, the first ``n_active`` released.
+    Evaporation: ``lazy`` False sweeps the dirty blocks after each step; True counts steps on
+    ``clock`` and brings each block of an ant's 3 x 3 neighbourhood up to it (``stamps``: the
+    evaporations each block has had) just before the ant reads it. Both give the same bits.
+    """
     n_ants = ants.shape[0]
     row = 2 * wp
     cell_mask = np.int64(_CELL_MASK)
     state = rng_state
+    lazy = lazy and evaporation != 1.0
     n_blocks = dirty.shape[0]
-    block_len = 2 << _BLOCK_SHIFT
     n_values = pher.shape[0]
     for t in range(steps):
         if n_active < n_ants:
@@ -197,15 +232,22 @@ def run_steps(pher, dirty, ants, n_active, steps, wp, offsets, moves, nest, food
         for k in range(n_active):
             rec = ants[k]
             p = rec & cell_mask
+            if lazy:
+                for q in (p - wp, p, p + wp):
+                    b0 = (2 * q - 2) >> _VALUE_SHIFT
+                    b1 = (2 * q + 3) >> _VALUE_SHIFT
+                    if stamps[b0] != clock:
+                        _catch_up(pher, stamps, dirty, b0, clock, evaporation)
+                    if stamps[b1] != clock:
+                        _catch_up(pher, stamps, dirty, b1, clock, evaporation)
             heading = (rec >> _CELL_BITS) & 15
             carry = (rec & _CARRY) != 0
             r = reward if (rec & _REWARD) != 0 else 0.0
-            if carry:
-                pher[2 * p] = _deposit(pher, 2 * p, row, r, cut, diag)
-                dirty[p >> _BLOCK_SHIFT] = True
-            elif not one_pheromone:
-                pher[2 * p + 1] = _deposit(pher, 2 * p + 1, row, r, cut, diag)
-                dirty[p >> _BLOCK_SHIFT] = True
+            if carry or not one_pheromone:
+                i = 2 * p + (0 if carry else 1)  # a carrier lays to-food, a non-carrier to-nest
+                value = _deposit(pher, i, row, r, cut, diag)
+                pher[i] = value
+                dirty[p >> _BLOCK_SHIFT] |= value > 0.0
             follow = TO_NEST if carry else TO_FOOD
             target, new_heading = p, STAY
             if policy == POLICY_CLIMB:
@@ -219,14 +261,16 @@ def run_steps(pher, dirty, ants, n_active, steps, wp, offsets, moves, nest, food
             elif target == food:
                 flags = _CARRY | _REWARD
             ants[k] = target | (new_heading << _CELL_BITS) | flags
-        if evaporation != 1.0:
+        if lazy:
+            clock += 1
+        elif evaporation != 1.0:
             for b in range(n_blocks):
                 if dirty[b]:
-                    end = min((b + 1) * block_len, n_values)
-                    for i in range(b * block_len, end):
+                    end = min((b + 1) * _BLOCK_VALUES, n_values)
+                    for i in range(b * _BLOCK_VALUES, end):
                         pher[i] *= evaporation
         curve[t] = delivered
-    return n_active, delivered, state
+    return n_active, delivered, clock, state
 
 
 class AntWorld:
@@ -238,9 +282,13 @@ class AntWorld:
     of their records: released ants first, in the order of the last step.
     """
 
-    def __init__(self, task: AntsTask, policy: str = "climb"):
+    def __init__(self, task: AntsTask, policy: str = "climb", evaporation: str = "lazy"):
         if policy not in POLICIES:
             raise ValueError(f"unknown policy {policy!r} (known: {', '.join(POLICIES)})")
+        if evaporation not in EVAPORATION_MODES:
+            raise ValueError(f"unknown evaporation mode {evaporation!r} "
+                             f"(known: {', '.join(EVAPORATION_MODES)})")
+        self.lazy = evaporation == "lazy"
         self.task = task
         self.policy = POLICIES[policy]
         self.wp = task.width + 2
@@ -263,6 +311,8 @@ class AntWorld:
         self.pher = np.zeros(2 * cells, dtype=np.float64)
         self.pher.reshape(cells, 2)[self.blocked.ravel()] = -np.inf
         self.dirty = np.zeros((cells >> _BLOCK_SHIFT) + 1, dtype=np.bool_)
+        self.stamps = np.zeros(self.dirty.shape[0], dtype=np.int64)
+        self.clock = 0
         self.ants = np.full(self.task.ants, pack_ant(self.nest_cell, NO_HEADING, False, True),
                             dtype=np.int64)
         self.n_active = 0
@@ -274,8 +324,9 @@ class AntWorld:
         """Advance ``steps`` steps; the total delivered after each of them (int64 array)."""
         t = self.task
         curve = np.empty(int(steps), dtype=np.int64)
-        self.n_active, self.delivered, state = run_steps(
-            self.pher, self.dirty, self.ants, self.n_active, int(steps), self.wp, self.offsets,
+        self.n_active, self.delivered, self.clock, state = run_steps(
+            self.pher, self.dirty, self.stamps, self.clock, self.lazy, self.ants, self.n_active,
+            int(steps), self.wp, self.offsets,
             self.moves, self.nest_cell, self.food_cell, t.reward, t.cut_down, t.diagonal_factor,
             t.evaporation, t.momentum, t.random_action, t.pheromones == "one", self.policy,
             self.rng_state, self.delivered, curve)
@@ -291,6 +342,7 @@ class AntWorld:
         values = np.asarray(values, dtype=np.float64)
         if values.shape != (self.task.height, self.task.width) or not (values >= 0).all():
             raise ValueError("a grid is [height, width] of values >= 0")
+        self.sync()
         grid = self.pher.reshape(self.hp, self.wp, 2)[:, :, g]
         grid[1:-1, 1:-1] = values
         grid[self.blocked] = -np.inf
@@ -313,8 +365,13 @@ class AntWorld:
         """Make the first ``n`` ants active now (the schedule adds one more per step)."""
         self.n_active = int(n)
 
+    def sync(self) -> None:
+        """Apply the evaporation lazy mode has not applied yet (views call it)."""
+        sync_blocks(self.pher, self.stamps, self.dirty, self.clock, self.task.evaporation)
+
     # views for tests, rendering and analysis: unpadded, indexed [y, x], obstacles 0
     def _grid(self, g: int) -> np.ndarray:
+        self.sync()
         grid = self.pher.reshape(self.hp, self.wp, 2)[1:-1, 1:-1, g].copy()
         grid[np.isneginf(grid)] = 0.0
         return grid
