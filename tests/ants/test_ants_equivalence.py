@@ -58,7 +58,7 @@ def assert_same(a, b):
     assert int(a.rng_state) == b.rng.state
 
 
-def run_both(task, seed, steps, evaporation="lazy"):
+def run_both(task, seed, steps, evaporation="sweep"):
     a, b = AntWorld(task, evaporation=evaporation), ReferenceWorld(task)
     a.reset(seed)
     b.reset(seed)
@@ -79,7 +79,7 @@ def test_equal_default_world_150_steps():
 
 def test_lazy_and_sweep_evaporation_agree_over_a_long_run():
     task = AntsTask(ants=400)
-    lazy, sweep = AntWorld(task), AntWorld(task, evaporation="sweep")
+    lazy, sweep = AntWorld(task, evaporation="lazy"), AntWorld(task)
     for w in (lazy, sweep):
         w.reset(11)
     for chunk in (1, 999, 1500, 2500):            # views in between sync the lazy grids

@@ -18,7 +18,7 @@ from evoforage.problems.ants.config import AntsTask
 from evoforage.problems.ants.reference import ReferenceWorld
 from evoforage.problems.ants.world import AntWorld
 
-IMPLEMENTATIONS = {"compiled": AntWorld, "compiled-sweep": partial(AntWorld, evaporation="sweep"),
+IMPLEMENTATIONS = {"compiled": AntWorld, "compiled-lazy": partial(AntWorld, evaporation="lazy"),
                    "reference": ReferenceWorld}
 TINY = dict(width=7, height=7, nest=(6, 6), food=(0, 6), obstacles="none", ants=1,
             evaporation=1.0, momentum=0.0, random_action=0.0)

@@ -103,7 +103,7 @@ def active_ant_steps(ants: int, steps: int) -> int:
 def bench(steps: int = 10_000, ants: int = 1000, seed: int = 0, scaling: bool = True,
           scaling_ants: Sequence[int] = (10_000, 100_000), scaling_grid: int = 1000,
           scaling_ant_steps: int = 10_000_000, scaling_warmup: int = 1000,
-          repeats: int = 3, evaporation: str = "lazy") -> dict:
+          repeats: int = 3, evaporation: str = "sweep") -> dict:
     """Timing of the compiled step, best of ``repeats`` runs, by wall clock and by CPU time.
 
     * ``steps_per_s`` / ``ant_steps_per_s`` (and ``cpu_...``): the default world with ``ants``
@@ -114,7 +114,7 @@ def bench(steps: int = 10_000, ants: int = 1000, seed: int = 0, scaling: bool = 
       ant-steps: ``ns_per_ant_step`` (CPU) for each of ``scaling_ants``, and its ratio to the
       default world's figure.
 
-    ``evaporation`` is the world's evaporation mode (``lazy`` or ``sweep``: the same bits).
+    ``evaporation`` is the world's evaporation mode (``sweep`` or ``lazy``: the same bits).
     """
     warm_up()
     world = AntWorld(AntsTask(ants=ants, steps=steps), evaporation=evaporation)

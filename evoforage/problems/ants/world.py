@@ -40,13 +40,16 @@ the demo, is held equal to this one in tests):
   (the tie among the best, drawn once as the scan ends where the demo draws as it scans: the
   same uniform choice; momentum or random action; the random direction), so the scan is
   free of branches.
-* **Evaporation** is lazy but exact: a block of 32 cells is brought up to date (each value
-  multiplied once per step it missed, in order, in registers) only when an ant is about to
-  read it, and every block when the grids are viewed. A block never deposited on holds only
-  0 and ``-inf``, which multiplication leaves alone, so it is skipped. ``evaporation="sweep"``
-  instead multiplies the deposited-on blocks after every step, as the demo does. A single
-  global scale factor (the usual lazy trick) is not used: its roundings differ from the
-  demo's.
+* **Evaporation** (``evaporation="sweep"``, the default) multiplies, after each step, only the
+  blocks of 32 cells that a deposit has ever left a value > 0 in: every other cell holds 0
+  or ``-inf``, which multiplication leaves alone, so skipping them is exact. The loop runs
+  over whole blocks with unsigned indices, which lets it vectorise (numba's negative-index
+  handling otherwise keeps it scalar). ``evaporation="lazy"`` is exact too: a block is
+  brought up to date (each value multiplied once per step it missed, in order) only when an
+  ant is about to read it, and every block when the grids are viewed. It does the same
+  multiplications wherever ants keep returning, which is everywhere the to-nest field has
+  spread, so it is no faster here. A single global scale factor (the usual lazy trick) is
+  not used: its roundings differ from the demo's.
 
 Move selection is a separate kernel chosen by ``policy`` (only ``POLICY_CLIMB`` so far), so a
 different policy (an evolved one) can replace the hand-coded "climb the other pheromone" rule
@@ -62,7 +65,7 @@ from .config import AntsTask
 from .prng import bernoulli, bounded, seed_state
 
 TO_FOOD, TO_NEST = 0, 1
-EVAPORATION_MODES = ("lazy", "sweep")
+EVAPORATION_MODES = ("sweep", "lazy")
 POLICY_CLIMB = 0
 POLICIES = {"climb": POLICY_CLIMB}
 
@@ -180,13 +183,13 @@ _BLOCK_VALUES = 1 << _VALUE_SHIFT
 def _catch_up(pher, stamps, dirty, b, clock, evaporation):
     """Bring block ``b`` to ``clock`` evaporations: each value multiplied once per missed step,
     in order, exactly as a sweep each step would have. A block never deposited on holds only
-    0 and -inf, which multiplication leaves alone."""
+    0 and -inf, which multiplication leaves alone. (Unsigned indices over a whole block: numba
+    then drops negative-index handling and the loop vectorises.)"""
     if dirty[b] and evaporation != 1.0:
-        lo = b * _BLOCK_VALUES
-        hi = min(lo + _BLOCK_VALUES, pher.shape[0])
+        lo = np.uint64(b) << np.uint64(_VALUE_SHIFT)
         for _ in range(clock - stamps[b]):
-            for i in range(lo, hi):
-                pher[i] *= evaporation
+            for i in range(np.uint64(_BLOCK_VALUES)):
+                pher[lo + i] *= evaporation
     stamps[b] = clock
 
 
@@ -219,7 +222,6 @@ def run_steps(pher, dirty, stamps, clock, lazy, ants, n_active, steps, wp, offse
     state = rng_state
     lazy = lazy and evaporation != 1.0
     n_blocks = dirty.shape[0]
-    n_values = pher.shape[0]
     for t in range(steps):
         if n_active < n_ants:
             n_active += 1
@@ -266,9 +268,9 @@ def run_steps(pher, dirty, stamps, clock, lazy, ants, n_active, steps, wp, offse
         elif evaporation != 1.0:
             for b in range(n_blocks):
                 if dirty[b]:
-                    end = min((b + 1) * _BLOCK_VALUES, n_values)
-                    for i in range(b * _BLOCK_VALUES, end):
-                        pher[i] *= evaporation
+                    lo = np.uint64(b) << np.uint64(_VALUE_SHIFT)
+                    for i in range(np.uint64(_BLOCK_VALUES)):
+                        pher[lo + i] *= evaporation
         curve[t] = delivered
     return n_active, delivered, clock, state
 
@@ -282,7 +284,7 @@ class AntWorld:
     of their records: released ants first, in the order of the last step.
     """
 
-    def __init__(self, task: AntsTask, policy: str = "climb", evaporation: str = "lazy"):
+    def __init__(self, task: AntsTask, policy: str = "climb", evaporation: str = "sweep"):
         if policy not in POLICIES:
             raise ValueError(f"unknown policy {policy!r} (known: {', '.join(POLICIES)})")
         if evaporation not in EVAPORATION_MODES:
@@ -308,9 +310,11 @@ class AntWorld:
 
     def reset(self, seed: int) -> None:
         cells = self.hp * self.wp
-        self.pher = np.zeros(2 * cells, dtype=np.float64)
-        self.pher.reshape(cells, 2)[self.blocked.ravel()] = -np.inf
-        self.dirty = np.zeros((cells >> _BLOCK_SHIFT) + 1, dtype=np.bool_)
+        blocks = (cells >> _BLOCK_SHIFT) + 1
+        # whole blocks of values, the tail past the last cell never read
+        self.pher = np.zeros(blocks << _VALUE_SHIFT, dtype=np.float64)
+        self._cell_values().reshape(cells, 2)[self.blocked.ravel()] = -np.inf
+        self.dirty = np.zeros(blocks, dtype=np.bool_)
         self.stamps = np.zeros(self.dirty.shape[0], dtype=np.int64)
         self.clock = 0
         self.ants = np.full(self.task.ants, pack_ant(self.nest_cell, NO_HEADING, False, True),
@@ -343,7 +347,7 @@ class AntWorld:
         if values.shape != (self.task.height, self.task.width) or not (values >= 0).all():
             raise ValueError("a grid is [height, width] of values >= 0")
         self.sync()
-        grid = self.pher.reshape(self.hp, self.wp, 2)[:, :, g]
+        grid = self._cell_values().reshape(self.hp, self.wp, 2)[:, :, g]
         grid[1:-1, 1:-1] = values
         grid[self.blocked] = -np.inf
         self.dirty[:] = True
@@ -365,6 +369,9 @@ class AntWorld:
         """Make the first ``n`` ants active now (the schedule adds one more per step)."""
         self.n_active = int(n)
 
+    def _cell_values(self) -> np.ndarray:
+        return self.pher[:2 * self.hp * self.wp]
+
     def sync(self) -> None:
         """Apply the evaporation lazy mode has not applied yet (views call it)."""
         sync_blocks(self.pher, self.stamps, self.dirty, self.clock, self.task.evaporation)
@@ -372,7 +379,7 @@ class AntWorld:
     # views for tests, rendering and analysis: unpadded, indexed [y, x], obstacles 0
     def _grid(self, g: int) -> np.ndarray:
         self.sync()
-        grid = self.pher.reshape(self.hp, self.wp, 2)[1:-1, 1:-1, g].copy()
+        grid = self._cell_values().reshape(self.hp, self.wp, 2)[1:-1, 1:-1, g].copy()
         grid[np.isneginf(grid)] = 0.0
         return grid
 
