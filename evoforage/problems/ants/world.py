@@ -106,6 +106,12 @@ def pack_ant(cell: int, heading: int, carrying: bool, rewarded: bool) -> int:
             | (_REWARD if rewarded else 0))
 
 
+# Cell and value indices are uint64 in the compiled step: numba then drops its negative-index
+# handling from every grid read. Negative offsets are stored as their two's complement, so
+# adding one wraps round to the subtraction.
+_U1, _U2 = np.uint64(1), np.uint64(2)
+
+
 @njit(cache=True, inline="always", error_model="numpy")
 def _deposit(pher, i, row, r, cut, diag):
     """New value of ``pher[i]`` (``i = 2 * cell + g``; ``row`` = 2 * padded width):
@@ -115,47 +121,48 @@ def _deposit(pher, i, row, r, cut, diag):
     down = i + row
     m = pher[i] * cut + r
     best = m if m > best else best
-    m = pher[i - 2] * cut + r
+    m = pher[i - _U2] * cut + r
     best = m if m > best else best
-    m = pher[i + 2] * cut + r
+    m = pher[i + _U2] * cut + r
     best = m if m > best else best
     m = pher[up] * cut + r
     best = m if m > best else best
     m = pher[down] * cut + r
     best = m if m > best else best
-    m = pher[up - 2] * diag + r
+    m = pher[up - _U2] * diag + r
     best = m if m > best else best
-    m = pher[up + 2] * diag + r
+    m = pher[up + _U2] * diag + r
     best = m if m > best else best
-    m = pher[down - 2] * diag + r
+    m = pher[down - _U2] * diag + r
     best = m if m > best else best
-    m = pher[down + 2] * diag + r
+    m = pher[down + _U2] * diag + r
     best = m if m > best else best
     return best
 
 
 @njit(cache=True, inline="always", error_model="numpy")
-def _climb(pher, g, p, heading, offsets, moves, momentum, random_action, state):
+def _climb(pher, g, p, heading, offsets, value_offsets, moves, momentum, random_action, state):
     """The demo's move for an ant on cell ``p`` following pheromone ``g``: greedy with uniform
     ties, momentum when nothing is sensed, else a random action.
 
-    ``offsets`` are the flat offsets of :data:`NEIGHBOURS`, ``moves`` those of the 9 random
-    actions (indexed by heading code). Blocked cells hold -inf, below the -1 the scan starts
-    from (the demo's IMPOSSIBLY_BAD_PHEROMONE). Every move takes the same three draws, used or
-    not: the tie among the best, momentum-or-random-action, the random action's direction.
-    Returns ``(target cell, heading, new_state)``.
+    ``offsets`` are the cell offsets of :data:`NEIGHBOURS` (``value_offsets`` twice them),
+    ``moves`` those of the 9 random actions (indexed by heading code), all uint64. Blocked
+    cells hold -inf, below the -1 the scan starts from (the demo's IMPOSSIBLY_BAD_PHEROMONE).
+    Every move takes the same three draws, used or not: the tie among the best,
+    momentum-or-random-action, the random action's direction. Returns
+    ``(target cell, heading, new_state)``.
 
     Written without branches on array reads: numba keeps reference counting (a call per
     array) in a loop when an inlined function reads arrays under a condition.
     """
-    base = 2 * p + g
+    base = _U2 * p + g
     best = -1.0
     for d in range(8):
-        m = pher[base + 2 * offsets[d]]
+        m = pher[base + value_offsets[d]]
         best = m if m > best else best
     ties = 0
     for d in range(8):
-        ties |= np.int64(pher[base + 2 * offsets[d]] == best) << d
+        ties |= np.int64(pher[base + value_offsets[d]] == best) << d
     count = TIE_COUNT[ties]
     k, state = bounded(count + (count == 0), state)
     d = TIE_SELECT[ties, k]
@@ -164,8 +171,8 @@ def _climb(pher, g, p, heading, offsets, moves, momentum, random_action, state):
     r, state = bounded(9, state)
     straight = p + moves[heading]
     jump = p + moves[r]
-    straight_ok = go and nothing_sensed and pher[2 * straight] >= 0.0
-    jump_ok = go and not nothing_sensed and r != STAY and pher[2 * jump] >= 0.0
+    straight_ok = go and nothing_sensed and pher[_U2 * straight] >= 0.0
+    jump_ok = go and not nothing_sensed and r != STAY and pher[_U2 * jump] >= 0.0
     if straight_ok:
         return straight, heading, state
     if jump_ok:
@@ -211,13 +218,24 @@ def run_steps(pher, dirty, stamps, clock, lazy, ants, n_active, steps, wp, offse
     ``curve[t]`` is the total delivered after the t-th of these steps.
 
     ``pher``: interleaved padded grids; ``dirty``: per block of cells, whether a deposit ever
-    left a value > 0 in it; ``ants``: packed records, the first ``n_active`` released.
+    left a value > 0 in it; ``ants``: packed records, the first ``n_active`` released;
+    ``offsets``/``moves``: int64 cell offsets of :data:`NEIGHBOURS` and of the 9 moves.
     Evaporation: ``lazy`` False sweeps the dirty blocks after each step; True counts steps on
     ``clock`` and brings each block of an ant's 3 x 3 neighbourhood up to it (``stamps``: the
     evaporations each block has had) just before the ant reads it. Both give the same bits.
     """
     n_ants = ants.shape[0]
-    row = 2 * wp
+    row = _U2 * np.uint64(wp)
+    cell_offsets = np.empty(8, np.uint64)
+    value_offsets = np.empty(8, np.uint64)
+    for d in range(8):
+        cell_offsets[d] = np.uint64(offsets[d])
+        value_offsets[d] = np.uint64(2 * offsets[d])
+    cell_moves = np.empty(moves.shape[0], np.uint64)
+    for d in range(moves.shape[0]):
+        cell_moves[d] = np.uint64(moves[d])
+    nest_cell, food_cell = np.uint64(nest), np.uint64(food)
+    block_shift, value_shift = np.uint64(_BLOCK_SHIFT), np.uint64(_VALUE_SHIFT)
     cell_mask = np.int64(_CELL_MASK)
     state = rng_state
     lazy = lazy and evaporation != 1.0
@@ -233,11 +251,11 @@ def run_steps(pher, dirty, stamps, clock, lazy, ants, n_active, steps, wp, offse
             ants[j] = tmp
         for k in range(n_active):
             rec = ants[k]
-            p = rec & cell_mask
+            p = np.uint64(rec & cell_mask)
             if lazy:
-                for q in (p - wp, p, p + wp):
-                    b0 = (2 * q - 2) >> _VALUE_SHIFT
-                    b1 = (2 * q + 3) >> _VALUE_SHIFT
+                for q in (p - row // _U2, p, p + row // _U2):
+                    b0 = (_U2 * q - _U2) >> value_shift
+                    b1 = (_U2 * q + np.uint64(3)) >> value_shift
                     if stamps[b0] != clock:
                         _catch_up(pher, stamps, dirty, b0, clock, evaporation)
                     if stamps[b1] != clock:
@@ -246,29 +264,31 @@ def run_steps(pher, dirty, stamps, clock, lazy, ants, n_active, steps, wp, offse
             carry = (rec & _CARRY) != 0
             r = reward if (rec & _REWARD) != 0 else 0.0
             if carry or not one_pheromone:
-                i = 2 * p + (0 if carry else 1)  # a carrier lays to-food, a non-carrier to-nest
+                # a carrier lays to-food, a non-carrier to-nest
+                i = _U2 * p + (np.uint64(TO_FOOD) if carry else np.uint64(TO_NEST))
                 value = _deposit(pher, i, row, r, cut, diag)
                 pher[i] = value
-                dirty[p >> _BLOCK_SHIFT] |= value > 0.0
-            follow = TO_NEST if carry else TO_FOOD
+                dirty[p >> block_shift] |= value > 0.0
+            follow = np.uint64(TO_NEST) if carry else np.uint64(TO_FOOD)
             target, new_heading = p, STAY
             if policy == POLICY_CLIMB:
-                target, new_heading, state = _climb(pher, follow, p, heading, offsets, moves,
-                                                    momentum, random_action, state)
+                target, new_heading, state = _climb(pher, follow, p, heading, cell_offsets,
+                                                    value_offsets, cell_moves, momentum,
+                                                    random_action, state)
             flags = rec & _CARRY
             if carry:
-                if target == nest:
+                if target == nest_cell:
                     flags = _REWARD
                     delivered += 1
-            elif target == food:
+            elif target == food_cell:
                 flags = _CARRY | _REWARD
-            ants[k] = target | (new_heading << _CELL_BITS) | flags
+            ants[k] = np.int64(target) | (new_heading << _CELL_BITS) | flags
         if lazy:
             clock += 1
         elif evaporation != 1.0:
             for b in range(n_blocks):
                 if dirty[b]:
-                    lo = np.uint64(b) << np.uint64(_VALUE_SHIFT)
+                    lo = np.uint64(b) << value_shift
                     for i in range(np.uint64(_BLOCK_VALUES)):
                         pher[lo + i] *= evaporation
         curve[t] = delivered
