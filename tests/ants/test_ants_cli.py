@@ -35,6 +35,7 @@ def run_cli(argv):
     (["ants", "simulate", "--render", "out.bmp"], "--render must end in"),
     (["ants", "simulate", "--plot", "out.gif"], "--plot must end in"),
     (["ants", "simulate", "--plot", "/no/such/dir/curve.png"], "does not exist"),
+    (["ants", "simulate", "--evaporation", "fast"], "--evaporation must be one of"),
 ])
 def test_bad_input_is_one_line_and_exit_2(capsys, argv, message):
     assert run_cli(argv) == 2
@@ -59,7 +60,7 @@ def test_simulate_json_plot_and_render(tmp_path, capsys):
     out = json.loads(capsys.readouterr().out)
     assert out["seeds"] == [3, 4] and out["steps"] == 1200 and out["ants"] == 200
     assert list(out["delivered"]) == ["500", "1000", "1200"]
-    direct = simulate(AntsTask(ants=200), 1200, [3, 4])
+    direct = simulate(AntsTask(ants=200), 1200, [3, 4], evaporation="lazy")
     assert out["delivered"] == direct["delivered"]          # the same episodes
     assert out["final_delivered"] == direct["final_delivered"]
     assert out["delivered"]["1200"]["mean"] == np.mean(out["final_delivered"])
@@ -70,9 +71,9 @@ def test_simulate_json_plot_and_render(tmp_path, capsys):
 def test_simulate_text_and_gif(tmp_path, capsys):
     gif = tmp_path / "episode.gif"
     assert run_cli(["ants", "simulate", "one-pheromone", "--steps", "60", "--render",
-                    str(gif)]) == 0
+                    str(gif), "--evaporation", "scaled"]) == 0
     text = capsys.readouterr().out
-    assert "one-pheromone" in text and "no food delivered" in text
+    assert "one-pheromone" in text and "scaled evaporation" in text and "no food delivered" in text
     assert gif.read_bytes()[:6] == b"GIF89a"
 
 

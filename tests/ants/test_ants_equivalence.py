@@ -59,7 +59,7 @@ def assert_same(a, b):
 
 
 def run_both(task, seed, steps, evaporation="sweep"):
-    a, b = AntWorld(task, evaporation=evaporation), ReferenceWorld(task)
+    a, b = AntWorld(task, evaporation=evaporation), ReferenceWorld(task, evaporation)
     a.reset(seed)
     b.reset(seed)
     assert np.array_equal(a.run(steps), b.run(steps))
@@ -94,7 +94,7 @@ def test_lazy_and_sweep_evaporation_agree_over_a_long_run():
     dict(random_action=0.4, momentum=0.3, evaporation=0.99, reward=2.5, cut_down=0.8),
     dict(evaporation=1.0, diagonal_cut_down=0.5),
 ])
-@pytest.mark.parametrize("evaporation", ["lazy", "sweep"])
+@pytest.mark.parametrize("evaporation", ["lazy", "sweep", "scaled"])
 def test_equal_small_world_with_deliveries(fields, evaporation):
     task = AntsTask(width=30, height=20, nest=(25, 15), food=(3, 4), obstacles="none", ants=60,
                     **fields)
@@ -131,3 +131,27 @@ def test_same_seed_same_episode_different_seed_different():
     w.reset(10)
     w.run(400)
     assert not np.array_equal(w.to_nest, grid)
+
+
+def test_scaled_evaporation_folds_back_and_keeps_the_statistics():
+    """The deliberate variant: equal to its reference through several rescalings, within
+    rounding of the demo's values, and delivering as much food."""
+    task = AntsTask(width=30, height=20, nest=(25, 15), food=(3, 4), obstacles="none", ants=60,
+                    evaporation=0.8)                    # 0.8 ** 1032 < 1e-100: rescaled often
+    a = run_both(task, 2, 3000, "scaled")
+    assert 0.8 ** 3000 < 1e-290 and a.scale > 1e-100
+    exact, scaled = AntWorld(task), AntWorld(task, evaporation="scaled")
+    exact.reset(4)
+    scaled.reset(4)
+    exact.run(1)
+    scaled.run(1)
+    assert np.allclose(exact.to_nest, scaled.to_nest, rtol=1e-12, atol=0)
+    default = AntsTask(ants=300)
+    totals = {}
+    for mode in ("sweep", "scaled"):
+        w = AntWorld(default, evaporation=mode)
+        totals[mode] = []
+        for seed in range(4):
+            w.reset(seed)
+            totals[mode].append(int(w.run(3000)[-1]))
+    assert abs(np.mean(totals["scaled"]) - np.mean(totals["sweep"])) < 0.1 * np.mean(totals["sweep"])

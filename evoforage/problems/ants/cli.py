@@ -66,6 +66,9 @@ def register(subparsers: Any) -> argparse.ArgumentParser:
     s.add_argument("--steps", default=None, help="steps per episode (default: the task's)")
     s.add_argument("--seeds", default=1, help="number of seeds (default 1)")
     s.add_argument("--seed", default=0, help="first seed (default 0)")
+    s.add_argument("--evaporation", default="sweep", metavar="{sweep,lazy,scaled}",
+                   help="sweep (default) or lazy: the demo's arithmetic, the same results; "
+                        "scaled: one global factor, faster, equal to the demo's only to rounding")
     s.add_argument("--json", action="store_true", help="print one JSON object")
     s.add_argument("--render", default=None, metavar="OUT.png|gif",
                    help="picture of the first seed's last step, or a GIF of its episode")
@@ -90,12 +93,16 @@ def cmd_simulate(args: argparse.Namespace) -> int:
     from evoforage.config import ConfigError
 
     from .config import load_task
+    from .world import EVAPORATION_MODES
 
     try:
         seeds = _int_option(args.seeds, "--seeds", 1)
         first = _int_option(args.seed, "--seed", 0)
         render = _output_path(args.render, "--render", IMAGE_SUFFIXES)
         plot = _output_path(args.plot, "--plot", IMAGE_SUFFIXES[:1] + IMAGE_SUFFIXES[2:])
+        if args.evaporation not in EVAPORATION_MODES:
+            raise _BadInput(f"--evaporation must be one of {', '.join(EVAPORATION_MODES)} "
+                            f"(got {args.evaporation!r})")
         task = load_task(args.task)
         steps = task.steps if args.steps is None else _int_option(args.steps, "--steps", 1)
     except (ConfigError, _BadInput) as err:
@@ -104,7 +111,8 @@ def cmd_simulate(args: argparse.Namespace) -> int:
     from .render import plot_delivery, render_episode
     from .simulate import simulate
 
-    result = simulate(task, steps, seeds, first_seed=first, keep_curves=plot is not None)
+    result = simulate(task, steps, seeds, first_seed=first, keep_curves=plot is not None,
+                      evaporation=args.evaporation)
     try:
         if plot is not None:
             plot_delivery({f"{task.name} ({task.pheromones} pheromone"
@@ -112,7 +120,7 @@ def cmd_simulate(args: argparse.Namespace) -> int:
                           plot)
             result["plot"] = str(plot)
         if render is not None:
-            render_episode(task, result["seeds"][0], steps, render)
+            render_episode(task, result["seeds"][0], steps, render, args.evaporation)
             result["render"] = str(render)
     except OSError as err:
         return _fail(f"cannot write a picture: {err}")
@@ -120,7 +128,8 @@ def cmd_simulate(args: argparse.Namespace) -> int:
         print(json.dumps(result))
         return 0
     print(f"{task.name}: {task.ants} ants, {task.pheromones} pheromone(s), obstacles "
-          f"{task.obstacles}; {steps} steps x {seeds} seed(s) from seed {first}")
+          f"{task.obstacles}, {args.evaporation} evaporation; {steps} steps x {seeds} seed(s) "
+          f"from seed {first}")
     print("  step      delivered (mean ± std)")
     for step, d in result["delivered"].items():
         print(f"  {int(step):>6}  {d['mean']:12.1f} ± {d['std']:.1f}")

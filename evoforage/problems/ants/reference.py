@@ -13,17 +13,22 @@ import numpy as np
 
 from .config import AntsTask
 from .prng import SplitMix64, seed_state
-from .world import NEIGHBOURS
+from .world import EVAPORATION_MODES, NEIGHBOURS, RESCALE_BELOW
 
 
 class ReferenceWorld:
     """Same interface as :class:`.world.AntWorld` (``reset``, ``run`` and the views).
 
     Ants keep their identity here; the views list them as the compiled world does, released
-    ants first in the order they acted in the last step.
+    ants first in the order they acted in the last step. ``evaporation="scaled"`` is the
+    compiled world's deliberate variant (grids stored divided by the evaporation so far);
+    ``sweep`` and ``lazy`` are the demo's rule, which is all this world does for either.
     """
 
-    def __init__(self, task: AntsTask):
+    def __init__(self, task: AntsTask, evaporation: str = "sweep"):
+        if evaporation not in EVAPORATION_MODES:
+            raise ValueError(f"unknown evaporation mode {evaporation!r}")
+        self.scaled = evaporation == "scaled" and task.evaporation != 1.0
         self.task = task
         self.w, self.h = task.width, task.height
         self.obstacle = task.obstacle_mask().tolist()  # [y][x]
@@ -40,6 +45,7 @@ class ReferenceWorld:
         self.order: list[int] = []
         self.delivered = 0
         self.step_count = 0
+        self.scale = 1.0
         self.rng = SplitMix64(seed_state(seed))
 
     def _free(self, x: int, y: int) -> bool:
@@ -99,10 +105,11 @@ class ReferenceWorld:
         for a in order:
             x, y = self.xy[a]
             carrying = self.has_food[a]
+            reward = self.reward[a] / self.scale if self.scaled else self.reward[a]
             if carrying:
-                self._deposit(self.food_grid, x, y, self.reward[a])
+                self._deposit(self.food_grid, x, y, reward)
             elif t.pheromones == "two":
-                self._deposit(self.nest_grid, x, y, self.reward[a])
+                self._deposit(self.nest_grid, x, y, reward)
             self.reward[a] = 0.0
             target = self._move(self.nest_grid if carrying else self.food_grid, x, y,
                                 self.last[a])
@@ -115,12 +122,20 @@ class ReferenceWorld:
             elif not carrying and target == tuple(t.food):
                 self.has_food[a] = True
                 self.reward[a] = t.reward
-        e = t.evaporation
+        if self.scaled:  # the grids hold value / scale: evaporating is scaling down the scale
+            self.scale *= t.evaporation
+            if self.scale < RESCALE_BELOW:
+                self._multiply(self.scale)
+                self.scale = 1.0
+        else:
+            self._multiply(t.evaporation)
+        self.step_count += 1
+
+    def _multiply(self, factor: float) -> None:
         for grid in (self.food_grid, self.nest_grid):
             for row in grid:
                 for i in range(self.w):
-                    row[i] *= e
-        self.step_count += 1
+                    row[i] *= factor
 
     def run(self, steps: int) -> np.ndarray:
         curve = np.empty(int(steps), dtype=np.int64)
@@ -131,7 +146,7 @@ class ReferenceWorld:
 
     def set_grid(self, which: str, values) -> None:
         grid = {"to_food": self.food_grid, "to_nest": self.nest_grid}[which]
-        for y, row in enumerate(np.asarray(values, dtype=np.float64).tolist()):
+        for y, row in enumerate((np.asarray(values, dtype=np.float64) / self.scale).tolist()):
             grid[y][:] = [0.0 if self.obstacle[y][x] else v for x, v in enumerate(row)]
 
     def put_ant(self, i: int, xy, carrying: bool = False, last=None,
@@ -150,11 +165,11 @@ class ReferenceWorld:
 
     @property
     def to_food(self) -> np.ndarray:
-        return np.array(self.food_grid, dtype=np.float64)
+        return np.array(self.food_grid, dtype=np.float64) * self.scale
 
     @property
     def to_nest(self) -> np.ndarray:
-        return np.array(self.nest_grid, dtype=np.float64)
+        return np.array(self.nest_grid, dtype=np.float64) * self.scale
 
     def _listed(self) -> list[int]:
         return self.order + list(range(len(self.order), self.task.ants))

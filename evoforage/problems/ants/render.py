@@ -78,9 +78,9 @@ def render_png(world, path: str | Path, title: str = "", decades: float = 6.0) -
 
 
 def render_gif(task: AntsTask, seed: int, steps: int, path: str | Path, frames: int = 50,
-               fps: int = 10, decades: float = 6.0) -> AntWorld:
+               fps: int = 10, decades: float = 6.0, evaporation: str = "sweep") -> AntWorld:
     """Run one episode from reset, drawing ``frames`` evenly spaced steps; returns the world."""
-    world = AntWorld(task)
+    world = AntWorld(task, evaporation=evaporation)
     world.reset(seed)
     marks = np.unique(np.linspace(0, steps, frames + 1).round().astype(int))[1:]
     fig, ax = plt.subplots(figsize=(5, 5), dpi=80)
@@ -94,12 +94,13 @@ def render_gif(task: AntsTask, seed: int, steps: int, path: str | Path, frames: 
     return world
 
 
-def render_episode(task: AntsTask, seed: int, steps: int, path: str | Path) -> AntWorld:
+def render_episode(task: AntsTask, seed: int, steps: int, path: str | Path,
+                   evaporation: str = "sweep") -> AntWorld:
     """A ``.gif`` of the episode or a picture (``.png`` or any other format matplotlib
     writes) of its last step."""
     if Path(path).suffix.lower() == ".gif":
-        return render_gif(task, seed, steps, path)
-    world = AntWorld(task)
+        return render_gif(task, seed, steps, path, evaporation=evaporation)
+    world = AntWorld(task, evaporation=evaporation)
     world.reset(seed)
     world.run(steps)
     render_png(world, path)

@@ -51,7 +51,7 @@ def _timed_run(world: AntWorld, steps: int) -> tuple[np.ndarray, float, float]:
 
 
 def simulate(task: AntsTask, steps: int | None = None, seeds: int | Sequence[int] = 1,
-             first_seed: int = 0, keep_curves: bool = False) -> dict:
+             first_seed: int = 0, keep_curves: bool = False, evaporation: str = "sweep") -> dict:
     """Run ``steps`` (default: the task's) from reset for each seed.
 
     Returns a JSON-ready dict: ``delivered`` at each step of :data:`CHECKPOINTS` within the
@@ -61,13 +61,15 @@ def simulate(task: AntsTask, steps: int | None = None, seeds: int | Sequence[int
     ``steps_per_s`` / ``ant_steps_per_s`` of the compiled step (all seeds' steps over their
     total run time, compilation excluded; ``cpu_...``: over this thread's CPU time). With ``keep_curves`` it also holds ``curves``, an
     ``(seeds, steps)`` int array of the total delivered after every step (not JSON).
+    ``evaporation`` is the world's mode (:class:`.world.AntWorld`): ``sweep`` and ``lazy``
+    are the demo's arithmetic, ``scaled`` the faster deliberate variant.
     """
     steps = int(task.steps if steps is None else steps)
     if steps < 1:
         raise ValueError(f"steps must be >= 1 (got {steps})")
     seeds = seed_list(seeds, first_seed)
     warm_up()
-    world = AntWorld(task)
+    world = AntWorld(task, evaporation=evaporation)
     curves = np.empty((len(seeds), steps), dtype=np.int64)
     wall = cpu = 0.0
     for i, seed in enumerate(seeds):
@@ -79,7 +81,7 @@ def simulate(task: AntsTask, steps: int | None = None, seeds: int | Sequence[int
     reached = [f for f in first if f is not None]
     out = {
         "task": task.name, "pheromones": task.pheromones, "obstacles": task.obstacles,
-        "ants": task.ants, "steps": steps, "seeds": seeds,
+        "ants": task.ants, "steps": steps, "seeds": seeds, "evaporation": evaporation,
         "delivered": {str(m): _mean_std(curves[:, m - 1]) for m in marks},
         "first_delivery_step": {**(_mean_std(reached) if reached else
                                    {"mean": None, "std": None}), "per_seed": first},
@@ -114,7 +116,8 @@ def bench(steps: int = 10_000, ants: int = 1000, seed: int = 0, scaling: bool = 
       ant-steps: ``ns_per_ant_step`` (CPU) for each of ``scaling_ants``, and its ratio to the
       default world's figure.
 
-    ``evaporation`` is the world's evaporation mode (``sweep`` or ``lazy``: the same bits).
+    ``evaporation`` is the world's evaporation mode (``sweep`` or ``lazy``: the same bits;
+    ``scaled``: the deliberate variant without per-step multiplications).
     """
     warm_up()
     world = AntWorld(AntsTask(ants=ants, steps=steps), evaporation=evaporation)

@@ -48,8 +48,12 @@ the demo, is held equal to this one in tests):
   brought up to date (each value multiplied once per step it missed, in order) only when an
   ant is about to read it, and every block when the grids are viewed. It does the same
   multiplications wherever ants keep returning, which is everywhere the to-nest field has
-  spread, so it is no faster here. A single global scale factor (the usual lazy trick) is
-  not used: its roundings differ from the demo's.
+  spread, so it is no faster here. ``evaporation="scaled"`` is the usual lazy trick and a
+  deliberate difference: the grids are stored divided by the product of the evaporation
+  factors so far (folded back in once it falls below :data:`RESCALE_BELOW`) and ants deposit
+  ``reward`` divided by it, so no step multiplies the grids; the values agree with the
+  demo's to rounding, but not bit for bit, so runs part ways from the demo's after a while
+  (with the same statistics). The pure-Python reference has the same mode, held equal.
 
 Move selection is a separate kernel chosen by ``policy`` (only ``POLICY_CLIMB`` so far), so a
 different policy (an evolved one) can replace the hand-coded "climb the other pheromone" rule
@@ -65,7 +69,9 @@ from .config import AntsTask
 from .prng import bernoulli, bounded, seed_state
 
 TO_FOOD, TO_NEST = 0, 1
-EVAPORATION_MODES = ("sweep", "lazy")
+EVAPORATION_MODES = ("sweep", "lazy", "scaled")
+#: scaled evaporation folds its factor back into the grids once it falls below this
+RESCALE_BELOW = 1e-100
 POLICY_CLIMB = 0
 POLICIES = {"climb": POLICY_CLIMB}
 
@@ -211,18 +217,22 @@ def sync_blocks(pher, stamps, dirty, clock, evaporation):
 # error_model="numpy": no ZeroDivisionError paths (the modulo in ``bounded`` never sees 0),
 # which would keep numba from pruning reference counting out of the ant loop
 @njit(cache=True, error_model="numpy")
-def run_steps(pher, dirty, stamps, clock, lazy, ants, n_active, steps, wp, offsets, moves, nest,
-              food, reward, cut, diag, evaporation, momentum, random_action, one_pheromone,
-              policy, rng_state, delivered, curve):
-    """Advance ``steps`` steps in place. Returns ``(n_active, delivered, clock, rng_state)``;
+def run_steps(pher, dirty, stamps, clock, scale, mode, ants, n_active, steps, wp, offsets,
+              moves, nest, food, reward, cut, diag, evaporation, momentum, random_action,
+              one_pheromone, policy, rng_state, delivered, curve):
+    """Advance ``steps`` steps in place. Returns ``(n_active, delivered, clock, scale,
+    rng_state)``;
     ``curve[t]`` is the total delivered after the t-th of these steps.
 
     ``pher``: interleaved padded grids; ``dirty``: per block of cells, whether a deposit ever
     left a value > 0 in it; ``ants``: packed records, the first ``n_active`` released;
     ``offsets``/``moves``: int64 cell offsets of :data:`NEIGHBOURS` and of the 9 moves.
-    Evaporation: ``lazy`` False sweeps the dirty blocks after each step; True counts steps on
-    ``clock`` and brings each block of an ant's 3 x 3 neighbourhood up to it (``stamps``: the
-    evaporations each block has had) just before the ant reads it. Both give the same bits.
+    Evaporation (``mode``, the index in :data:`EVAPORATION_MODES`): sweep multiplies the
+    dirty blocks after each step; lazy counts steps on ``clock`` and brings each block of an
+    ant's 3 x 3 neighbourhood up to it (``stamps``: the evaporations each block has had) just
+    before the ant reads it (the same bits); scaled stores the grids divided by ``scale``,
+    the product of the evaporation factors so far, and deposits ``reward / scale`` (not the
+    same bits: see :class:`AntWorld`).
     """
     n_ants = ants.shape[0]
     row = _U2 * np.uint64(wp)
@@ -238,11 +248,13 @@ def run_steps(pher, dirty, stamps, clock, lazy, ants, n_active, steps, wp, offse
     block_shift, value_shift = np.uint64(_BLOCK_SHIFT), np.uint64(_VALUE_SHIFT)
     cell_mask = np.int64(_CELL_MASK)
     state = rng_state
-    lazy = lazy and evaporation != 1.0
+    lazy = mode == 1 and evaporation != 1.0
+    scaled = mode == 2 and evaporation != 1.0
     n_blocks = dirty.shape[0]
     for t in range(steps):
         if n_active < n_ants:
             n_active += 1
+        step_reward = reward / scale if scaled else reward
         # Fisher-Yates on the records: a uniform random order, visited in memory order
         for i in range(n_active - 1, 0, -1):
             j, state = bounded(i + 1, state)
@@ -262,7 +274,7 @@ def run_steps(pher, dirty, stamps, clock, lazy, ants, n_active, steps, wp, offse
                         _catch_up(pher, stamps, dirty, b1, clock, evaporation)
             heading = (rec >> _CELL_BITS) & 15
             carry = (rec & _CARRY) != 0
-            r = reward if (rec & _REWARD) != 0 else 0.0
+            r = step_reward if (rec & _REWARD) != 0 else 0.0
             if carry or not one_pheromone:
                 # a carrier lays to-food, a non-carrier to-nest
                 i = _U2 * p + (np.uint64(TO_FOOD) if carry else np.uint64(TO_NEST))
@@ -285,6 +297,15 @@ def run_steps(pher, dirty, stamps, clock, lazy, ants, n_active, steps, wp, offse
             ants[k] = np.int64(target) | (new_heading << _CELL_BITS) | flags
         if lazy:
             clock += 1
+        elif scaled:
+            scale *= evaporation
+            if scale < RESCALE_BELOW:
+                for b in range(n_blocks):
+                    if dirty[b]:
+                        lo = np.uint64(b) << value_shift
+                        for i in range(np.uint64(_BLOCK_VALUES)):
+                            pher[lo + i] *= scale
+                scale = 1.0
         elif evaporation != 1.0:
             for b in range(n_blocks):
                 if dirty[b]:
@@ -292,7 +313,7 @@ def run_steps(pher, dirty, stamps, clock, lazy, ants, n_active, steps, wp, offse
                     for i in range(np.uint64(_BLOCK_VALUES)):
                         pher[lo + i] *= evaporation
         curve[t] = delivered
-    return n_active, delivered, clock, state
+    return n_active, delivered, clock, scale, state
 
 
 class AntWorld:
@@ -310,7 +331,7 @@ class AntWorld:
         if evaporation not in EVAPORATION_MODES:
             raise ValueError(f"unknown evaporation mode {evaporation!r} "
                              f"(known: {', '.join(EVAPORATION_MODES)})")
-        self.lazy = evaporation == "lazy"
+        self.evaporation_mode = EVAPORATION_MODES.index(evaporation)
         self.task = task
         self.policy = POLICIES[policy]
         self.wp = task.width + 2
@@ -337,6 +358,7 @@ class AntWorld:
         self.dirty = np.zeros(blocks, dtype=np.bool_)
         self.stamps = np.zeros(self.dirty.shape[0], dtype=np.int64)
         self.clock = 0
+        self.scale = 1.0
         self.ants = np.full(self.task.ants, pack_ant(self.nest_cell, NO_HEADING, False, True),
                             dtype=np.int64)
         self.n_active = 0
@@ -348,8 +370,9 @@ class AntWorld:
         """Advance ``steps`` steps; the total delivered after each of them (int64 array)."""
         t = self.task
         curve = np.empty(int(steps), dtype=np.int64)
-        self.n_active, self.delivered, self.clock, state = run_steps(
-            self.pher, self.dirty, self.stamps, self.clock, self.lazy, self.ants, self.n_active,
+        self.n_active, self.delivered, self.clock, self.scale, state = run_steps(
+            self.pher, self.dirty, self.stamps, self.clock, self.scale, self.evaporation_mode,
+            self.ants, self.n_active,
             int(steps), self.wp, self.offsets,
             self.moves, self.nest_cell, self.food_cell, t.reward, t.cut_down, t.diagonal_factor,
             t.evaporation, t.momentum, t.random_action, t.pheromones == "one", self.policy,
@@ -368,7 +391,7 @@ class AntWorld:
             raise ValueError("a grid is [height, width] of values >= 0")
         self.sync()
         grid = self._cell_values().reshape(self.hp, self.wp, 2)[:, :, g]
-        grid[1:-1, 1:-1] = values
+        grid[1:-1, 1:-1] = values / self.scale
         grid[self.blocked] = -np.inf
         self.dirty[:] = True
 
@@ -399,7 +422,7 @@ class AntWorld:
     # views for tests, rendering and analysis: unpadded, indexed [y, x], obstacles 0
     def _grid(self, g: int) -> np.ndarray:
         self.sync()
-        grid = self._cell_values().reshape(self.hp, self.wp, 2)[1:-1, 1:-1, g].copy()
+        grid = self._cell_values().reshape(self.hp, self.wp, 2)[1:-1, 1:-1, g] * self.scale
         grid[np.isneginf(grid)] = 0.0
         return grid
 
