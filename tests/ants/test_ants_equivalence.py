@@ -102,10 +102,11 @@ def test_equal_small_world_with_deliveries(fields, evaporation):
     assert a.delivered > 20                     # the horizon exercises carrying and delivery
 
 
-def test_equal_default_world_with_trails():
+@pytest.mark.parametrize("evaporation", ["sweep", "scaled"])
+def test_equal_default_world_with_trails(evaporation):
     """From step 900 of the default world (trails formed, ants delivering) for 40 more steps,
     run in two chunks: the compiled state carries over between calls exactly."""
-    a = AntWorld(AntsTask())
+    a = AntWorld(AntsTask(), evaporation=evaporation)
     a.reset(2)
     a.run(900)
     assert a.delivered > 0 and a.carrying.any()
@@ -155,3 +156,10 @@ def test_scaled_evaporation_folds_back_and_keeps_the_statistics():
             w.reset(seed)
             totals[mode].append(int(w.run(3000)[-1]))
     assert abs(np.mean(totals["scaled"]) - np.mean(totals["sweep"])) < 0.1 * np.mean(totals["sweep"])
+
+
+def test_unknown_policy_or_evaporation_mode_is_refused():
+    with pytest.raises(ValueError, match="policy"):
+        AntWorld(AntsTask(ants=1), policy="evolved")
+    with pytest.raises(ValueError, match="evaporation"):
+        AntWorld(AntsTask(ants=1), evaporation="eager")

@@ -196,9 +196,10 @@ class ReferenceWorld:
 def reference_from(world) -> ReferenceWorld:
     """A reference world in the exact state of a compiled :class:`.world.AntWorld`, to hold the
     two equal from any point of an episode (e.g. once trails have formed)."""
-    ref = ReferenceWorld(world.task)
-    ref.food_grid = world.to_food.tolist()
-    ref.nest_grid = world.to_nest.tolist()
+    ref = ReferenceWorld(world.task, EVAPORATION_MODES[world.evaporation_mode])
+    ref.food_grid = world.stored_grid("to_food").tolist()
+    ref.nest_grid = world.stored_grid("to_nest").tolist()
+    ref.scale = float(world.scale)
     ref.xy = [tuple(int(v) for v in p) for p in world.ant_xy]
     ref.last = [tuple(int(v) for v in p) if p[0] >= 0 else None for p in world.last_xy]
     ref.has_food = [bool(c) for c in world.carrying]

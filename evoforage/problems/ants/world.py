@@ -35,7 +35,9 @@ the demo, is held equal to this one in tests):
   nothing depends on which record is which; released ants are always the first
   ``n_active`` records.
 * **Scan.** Branch-free: the maximum of the 8 neighbours, then the mask of those equal to it;
-  a tie is one uniform draw among the set bits, resolved by table look-up.
+  a tie is one uniform draw among the set bits, resolved by table look-up. No array is read
+  under a condition in the inlined move, which lets numba prune reference counting out of
+  the ant loop, and cell indices are unsigned, which drops its negative-index handling.
 * **Draws** (:mod:`.prng`): every move takes exactly three draws whether it uses them or not
   (the tie among the best, drawn once as the scan ends where the demo draws as it scans: the
   same uniform choice; momentum or random action; the random direction), so the scan is
@@ -323,6 +325,10 @@ class AntWorld:
     generator; ``run(steps)`` advances and returns the cumulative deliveries after each step.
     Ant views (``ant_xy``, ``last_xy``, ``carrying``, ``rewarded``) list the ants in the order
     of their records: released ants first, in the order of the last step.
+
+    ``policy`` names the move kernel (:data:`POLICIES`); ``evaporation`` is one of
+    :data:`EVAPORATION_MODES`: ``sweep`` (default) and ``lazy`` give the demo's values bit for
+    bit, ``scaled`` equals them only to rounding (see the module notes).
     """
 
     def __init__(self, task: AntsTask, policy: str = "climb", evaporation: str = "sweep"):
@@ -415,24 +421,27 @@ class AntWorld:
     def _cell_values(self) -> np.ndarray:
         return self.pher[:2 * self.hp * self.wp]
 
+    def stored_grid(self, which: str) -> np.ndarray:
+        """The grid as stored: the values themselves, except in ``scaled`` mode, where they
+        are divided by ``scale`` (``[height, width]``, obstacles 0)."""
+        self.sync()
+        g = {"to_food": TO_FOOD, "to_nest": TO_NEST}[which]
+        grid = self._cell_values().reshape(self.hp, self.wp, 2)[1:-1, 1:-1, g].copy()
+        grid[np.isneginf(grid)] = 0.0
+        return grid
+
     def sync(self) -> None:
         """Apply the evaporation lazy mode has not applied yet (views call it)."""
         sync_blocks(self.pher, self.stamps, self.dirty, self.clock, self.task.evaporation)
 
     # views for tests, rendering and analysis: unpadded, indexed [y, x], obstacles 0
-    def _grid(self, g: int) -> np.ndarray:
-        self.sync()
-        grid = self._cell_values().reshape(self.hp, self.wp, 2)[1:-1, 1:-1, g] * self.scale
-        grid[np.isneginf(grid)] = 0.0
-        return grid
-
     @property
     def to_food(self) -> np.ndarray:
-        return self._grid(TO_FOOD)
+        return self.stored_grid("to_food") * self.scale
 
     @property
     def to_nest(self) -> np.ndarray:
-        return self._grid(TO_NEST)
+        return self.stored_grid("to_nest") * self.scale
 
     @property
     def ant_xy(self) -> np.ndarray:
