@@ -83,13 +83,12 @@ class AntsTask(BaseModel):
 
     @model_validator(mode="after")
     def _sites(self):
-        blocked = obstacle_mask(self.obstacles, self.width, self.height)
         for field in ("nest", "food"):
             x, y = getattr(self, field)
             if not (0 <= x < self.width and 0 <= y < self.height):
                 raise ValueError(f"{field} ({x}, {y}) lies outside the {self.width} x "
                                  f"{self.height} grid")
-            if blocked[y, x]:
+            if in_obstacle(self.obstacles, x, y):
                 raise ValueError(f"{field} ({x}, {y}) lies inside an obstacle of layout "
                                  f"{self.obstacles!r}")
         if tuple(self.nest) == tuple(self.food):
@@ -101,21 +100,26 @@ class AntsTask(BaseModel):
         return obstacle_mask(self.obstacles, self.width, self.height)
 
 
-def obstacle_mask(layout: str, width: int, height: int) -> np.ndarray:
-    """The demo's obstacle layouts as a boolean ``[height, width]`` array (see module docs)."""
-    y, x = np.mgrid[0:height, 0:width]
-    mask = np.zeros((height, width), dtype=bool)
+def in_obstacle(layout: str, x, y) -> np.ndarray:
+    """Whether cells ``(x, y)`` (integer arrays) lie in an obstacle of ``layout``."""
+    x, y = np.asarray(x, dtype=np.int64), np.asarray(y, dtype=np.int64)
     if layout == "none":
-        return mask
+        return np.zeros(np.broadcast(x, y).shape, dtype=bool)
     if layout == "one-long":
         # Java int arithmetic in the demo: integer division truncates (operands are >= 0)
         return ((x - 60) * (x - 60)) // 1600 + ((y - 50) * (y - 50)) // 25 <= 1
-    centres = {"one": [(55, 35)], "two": [(45, 25), (35, 70)]}[layout]
-    for cx, cy in centres:
+    inside = np.zeros(np.broadcast(x, y).shape, dtype=bool)
+    for cx, cy in {"one": [(55, 35)], "two": [(45, 25), (35, 70)]}[layout]:
         u = (x - cx) * 0.707 + (y - cy) * 0.707
         v = (x - cx) * 0.707 - (y - cy) * 0.707
-        mask |= u * u / 36 + v * v / 1024 <= 1
-    return mask
+        inside |= u * u / 36 + v * v / 1024 <= 1
+    return inside
+
+
+def obstacle_mask(layout: str, width: int, height: int) -> np.ndarray:
+    """The demo's obstacle layouts as a boolean ``[height, width]`` array (see module docs)."""
+    y, x = np.mgrid[0:height, 0:width]
+    return in_obstacle(layout, x, y)
 
 
 def load_task(spec: str | Path | None = None, **overrides) -> AntsTask:
@@ -137,4 +141,4 @@ def load_task(spec: str | Path | None = None, **overrides) -> AntsTask:
     return validate(AntsTask, data, loaded)
 
 
-__all__ = ["AntsTask", "OBSTACLE_LAYOUTS", "TASK_DIR", "load_task", "obstacle_mask"]
+__all__ = ["AntsTask", "OBSTACLE_LAYOUTS", "TASK_DIR", "in_obstacle", "load_task", "obstacle_mask"]
