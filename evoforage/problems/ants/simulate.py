@@ -1,0 +1,159 @@
+"""Running the ant world over seeds (:func:`simulate`) and timing it (:func:`bench`).
+
+Seed ``s`` of an episode seeds its random stream through
+:func:`evoforage.engine.rng.run_generator` (see :mod:`.prng`), so every figure here is
+reproducible from the task and the seeds.
+"""
+
+from __future__ import annotations
+
+import time
+from collections.abc import Sequence
+
+import numpy as np
+
+from .config import AntsTask
+from .world import AntWorld
+
+#: steps at which ``delivered`` is reported (those within the horizon)
+CHECKPOINTS = (500, 1000, 2000, 3000, 5000, 7500, 10_000)
+
+
+def seed_list(seeds: int | Sequence[int], first: int = 0) -> list[int]:
+    """``K`` means seeds ``first .. first + K - 1``; a sequence is taken as given."""
+    if isinstance(seeds, (int, np.integer)):
+        if seeds < 1:
+            raise ValueError(f"seeds must be >= 1 (got {seeds})")
+        return list(range(int(first), int(first) + int(seeds)))
+    out = [int(s) for s in seeds]
+    if not out:
+        raise ValueError("no seeds given")
+    return out
+
+
+def warm_up() -> None:
+    """Compile (or load from numba's cache) the step before anything is timed."""
+    w = AntWorld(AntsTask(width=5, height=5, nest=(3, 3), food=(1, 1), obstacles="none", ants=2))
+    w.run(3)
+
+
+def _mean_std(values) -> dict:
+    v = np.asarray(values, dtype=np.float64)
+    return {"mean": float(v.mean()), "std": float(v.std(ddof=1)) if len(v) > 1 else 0.0}
+
+
+def _timed_run(world: AntWorld, steps: int) -> tuple[np.ndarray, float, float]:
+    """``world.run(steps)`` with its wall-clock and CPU (this thread) seconds: on a busy machine
+    the CPU time is the one that does not count other processes' turns."""
+    wall, cpu = time.perf_counter(), time.thread_time()
+    curve = world.run(steps)
+    return curve, time.perf_counter() - wall, time.thread_time() - cpu
+
+
+def simulate(task: AntsTask, steps: int | None = None, seeds: int | Sequence[int] = 1,
+             first_seed: int = 0, keep_curves: bool = False, evaporation: str = "sweep") -> dict:
+    """Run ``steps`` (default: the task's) from reset for each seed.
+
+    Returns a JSON-ready dict: ``delivered`` at each step of :data:`CHECKPOINTS` within the
+    horizon (and at the last step) as ``{"mean", "std"}`` over seeds (sample std, 0 for one
+    seed); ``first_delivery_step`` likewise (over the seeds that delivered at all, with
+    ``per_seed`` giving ``None`` for the others); ``final_delivered`` per seed; and
+    ``steps_per_s`` / ``ant_steps_per_s`` of the compiled step (all seeds' steps over their
+    total run time, compilation excluded; ``cpu_...``: over this thread's CPU time). With ``keep_curves`` it also holds ``curves``, an
+    ``(seeds, steps)`` int array of the total delivered after every step (not JSON).
+    ``evaporation`` is the world's mode (:class:`.world.AntWorld`): ``sweep`` and ``lazy``
+    are the demo's arithmetic, ``scaled`` the faster deliberate variant.
+    """
+    steps = int(task.steps if steps is None else steps)
+    if steps < 1:
+        raise ValueError(f"steps must be >= 1 (got {steps})")
+    seeds = seed_list(seeds, first_seed)
+    warm_up()
+    world = AntWorld(task, evaporation=evaporation)
+    curves = np.empty((len(seeds), steps), dtype=np.int64)
+    wall = cpu = 0.0
+    for i, seed in enumerate(seeds):
+        world.reset(seed)
+        curves[i], w, c = _timed_run(world, steps)
+        wall, cpu = wall + w, cpu + c
+    marks = [m for m in CHECKPOINTS if m < steps] + [steps]
+    first = [int(np.argmax(c > 0)) + 1 if c[-1] > 0 else None for c in curves]
+    reached = [f for f in first if f is not None]
+    out = {
+        "task": task.name, "pheromones": task.pheromones, "obstacles": task.obstacles,
+        "ants": task.ants, "steps": steps, "seeds": seeds, "evaporation": evaporation,
+        "delivered": {str(m): _mean_std(curves[:, m - 1]) for m in marks},
+        "first_delivery_step": {**(_mean_std(reached) if reached else
+                                   {"mean": None, "std": None}), "per_seed": first},
+        "final_delivered": [int(c[-1]) for c in curves],
+        "steps_per_s": len(seeds) * steps / wall,
+        "ant_steps_per_s": len(seeds) * active_ant_steps(task.ants, steps) / wall,
+        "cpu_steps_per_s": len(seeds) * steps / max(cpu, 1e-9),
+        "cpu_ant_steps_per_s": len(seeds) * active_ant_steps(task.ants, steps) / max(cpu, 1e-9),
+    }
+    if keep_curves:
+        out["curves"] = curves
+    return out
+
+
+def active_ant_steps(ants: int, steps: int) -> int:
+    """Ant-steps of ``steps`` steps from reset with one more ant released each step."""
+    ramp = min(ants, steps)
+    return ramp * (ramp + 1) // 2 + max(steps - ants, 0) * ants
+
+
+def bench(steps: int = 10_000, ants: int = 1000, seed: int = 0, scaling: bool = True,
+          scaling_ants: Sequence[int] = (10_000, 100_000), scaling_grid: int = 1000,
+          scaling_ant_steps: int = 10_000_000, scaling_warmup: int = 1000,
+          repeats: int = 3, evaporation: str = "sweep") -> dict:
+    """Timing of the compiled step, best of ``repeats`` runs, by wall clock and by CPU time.
+
+    * ``steps_per_s`` / ``ant_steps_per_s`` (and ``cpu_...``): the default world with ``ants``
+      ants for ``steps`` steps from reset, staggered release included;
+    * ``scaling``: a ``scaling_grid`` x ``scaling_grid`` grid without obstacles, nest and food
+      at 3/4 and 1/4 of the diagonal, every ant released at once on the nest and left to
+      spread for ``scaling_warmup`` steps, then timed for about ``scaling_ant_steps``
+      ant-steps: ``ns_per_ant_step`` (CPU) for each of ``scaling_ants``, and its ratio to the
+      default world's figure.
+
+    ``evaporation`` is the world's evaporation mode (``sweep`` or ``lazy``: the same bits;
+    ``scaled``: the deliberate variant without per-step multiplications).
+    """
+    warm_up()
+    world = AntWorld(AntsTask(ants=ants, steps=steps), evaporation=evaporation)
+    wall = cpu = np.inf
+    for _ in range(repeats):
+        world.reset(seed)
+        _, w, c = _timed_run(world, steps)
+        wall, cpu = min(wall, w), min(cpu, c)
+    work = active_ant_steps(ants, steps)
+    out = {"ants": ants, "steps": steps, "evaporation": evaporation,
+           "delivered": int(world.delivered),
+           "wall_seconds": wall, "cpu_seconds": cpu,
+           "steps_per_s": steps / wall, "ant_steps_per_s": work / wall,
+           "cpu_steps_per_s": steps / cpu, "cpu_ant_steps_per_s": work / cpu,
+           "ns_per_ant_step": 1e9 * cpu / work}
+    if scaling:
+        g = int(scaling_grid)
+        rows = []
+        for n in scaling_ants:
+            big = AntsTask(width=g, height=g, nest=(3 * g // 4, 3 * g // 4),
+                           food=(g // 4, g // 4), obstacles="none", ants=n)
+            w = AntWorld(big, evaporation=evaporation)
+            run = max(scaling_ant_steps // n, 10)
+            c_best = np.inf
+            for _ in range(repeats):
+                w.reset(seed)
+                w.release(n)
+                w.run(scaling_warmup)
+                c_best = min(c_best, _timed_run(w, run)[2])
+            ns = 1e9 * c_best / (run * n)
+            rows.append({"ants": n, "grid": g, "warmup_steps": scaling_warmup, "steps": run,
+                         "ns_per_ant_step": ns,
+                         "cpu_ant_steps_per_s": run * n / c_best,
+                         "ratio_to_default": ns / out["ns_per_ant_step"]})
+        out["scaling"] = rows
+    return out
+
+
+__all__ = ["CHECKPOINTS", "active_ant_steps", "bench", "seed_list", "simulate"]
