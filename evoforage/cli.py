@@ -334,8 +334,8 @@ def cmd_plot(args) -> int:
 
 # ---------------------------------------------------------------------------- parser
 def build_parser(evolve_problem: str = DEFAULT_PROBLEM) -> argparse.ArgumentParser:
-    """The whole parser; ``evolve`` carries ``evolve_problem``'s own flags."""
-    from evoforage.problems import available_problems, get_problem
+    """The whole parser; ``evolve`` and ``bench`` carry ``evolve_problem``'s own flags."""
+    from evoforage.problems import ProblemPlugin, available_problems, get_problem
 
     plugins = available_problems()
     parser = argparse.ArgumentParser(
@@ -347,9 +347,11 @@ def build_parser(evolve_problem: str = DEFAULT_PROBLEM) -> argparse.ArgumentPars
                          description=f"Evolve into the run database. These are the "
                                      f"{evolve_problem} problem's flags; `evoforage evolve "
                                      f"--problem NAME --help` shows another problem's.")
-    evo.add_argument("--problem", choices=list(plugins), default=None,
+    evolving = [n for n, p in plugins.items() if p.evolves]
+    evo.add_argument("--problem", choices=evolving, default=None,
                      help=f"the problem (default {DEFAULT_PROBLEM}; with --resume, the run's)")
-    add_evolve_arguments(evo, get_problem(evolve_problem))
+    chosen = get_problem(evolve_problem)
+    add_evolve_arguments(evo, chosen if chosen.evolves else get_problem(DEFAULT_PROBLEM))
 
     sweep = sub.add_parser("sweep", help="a study: a grid of runs into one database (resumable)")
     sweep.add_argument("study", help="STUDY.yaml (its `problem:` says which; default foraging)")
@@ -392,8 +394,16 @@ def build_parser(evolve_problem: str = DEFAULT_PROBLEM) -> argparse.ArgumentPars
                       help="the picture to write (required)")
     plot.set_defaults(func=cmd_plot)
 
-    from evoforage.bench import register as register_bench
-    register_bench(sub)
+    bench = sub.add_parser("bench", help="measure a problem's evaluation speed",
+                           description=f"Measure where an evaluation's time goes. These are "
+                                       f"the {evolve_problem} problem's flags; `evoforage bench "
+                                       f"--problem NAME --help` shows another problem's.")
+    benching = [n for n, p in plugins.items()
+                if type(p).add_bench_arguments is not ProblemPlugin.add_bench_arguments]
+    bench.add_argument("--problem", choices=benching, default=None,
+                       help=f"the problem (default {DEFAULT_PROBLEM})")
+    if not chosen.add_bench_arguments(bench):
+        get_problem(DEFAULT_PROBLEM).add_bench_arguments(bench)
 
     taken = set(sub.choices)
     for name, plugin in plugins.items():
@@ -401,10 +411,11 @@ def build_parser(evolve_problem: str = DEFAULT_PROBLEM) -> argparse.ArgumentPars
             continue
         group = sub.add_parser(name, help=plugin.summary, description=plugin.summary)
         group_sub = group.add_subparsers(dest=f"{name}_command", required=True)
-        evolve = group_sub.add_parser("evolve", help=f"evolve for {name} (= evoforage evolve "
-                                                     f"--problem {name})")
-        evolve.set_defaults(problem=name)
-        add_evolve_arguments(evolve, plugin)
+        if plugin.evolves:
+            evolve = group_sub.add_parser("evolve", help=f"evolve for {name} (= evoforage "
+                                                         f"evolve --problem {name})")
+            evolve.set_defaults(problem=name)
+            add_evolve_arguments(evolve, plugin)
         plugin.register_commands(group_sub)
         if name == DEFAULT_PROBLEM:  # its own commands keep their top-level names
             plugin.register_commands(sub)

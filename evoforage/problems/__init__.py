@@ -67,8 +67,8 @@ class ProblemPlugin:
     name: ClassVar[str]
     summary: ClassVar[str]
     direction: ClassVar[str] = "max"
-    experiment_model: ClassVar[type[ExperimentBase]]
-    presets: ClassVar[dict[str, dict]]
+    experiment_model: ClassVar[type[ExperimentBase] | None] = None
+    presets: ClassVar[dict[str, dict]] = {}
     default_preset: ClassVar[str] = "quick"
     label_names: ClassVar[tuple[str, ...]] = ()
     has_teams: ClassVar[bool] = False  # team and individual fitness both recorded
@@ -164,6 +164,16 @@ class ProblemPlugin:
 
     def register_commands(self, subparsers) -> None:
         """The problem's own subcommands, under ``evoforage NAME``."""
+
+    def add_bench_arguments(self, parser) -> bool:
+        """``evoforage bench --problem NAME``: add the flags and set ``func``; ``False``
+        when the problem has no benchmark."""
+        return False
+
+    @property
+    def evolves(self) -> bool:
+        """Whether the problem has a GP evolution (a simulator-only problem has none)."""
+        return getattr(self, "experiment_model", None) is not None
 
 
 def generic_overrides(options: dict) -> dict:

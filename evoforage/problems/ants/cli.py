@@ -48,15 +48,8 @@ def _output_path(value: str | None, flag: str, suffixes: tuple[str, ...]) -> Pat
     return path
 
 
-def register(subparsers: Any) -> argparse.ArgumentParser:
-    """Add the ``ants`` subcommand (with ``simulate``)."""
-    p = subparsers.add_parser(
-        "ants", help="pheromone foraging on a grid (MASON's antsforage demo)",
-        description="Two-pheromone ant foraging (Panait & Luke 2004), as in MASON's "
-                    "antsforage demo.")
-    sub = p.add_subparsers(dest="ants_command", metavar="{simulate}")
-    p.set_defaults(func=_no_subcommand)
-
+def register(sub: Any) -> None:
+    """Add ``simulate`` under ``evoforage ants``."""
     s = sub.add_parser("simulate", help="run the hand-coded ants over seeds",
                        description="Run the world from reset for each seed; report food "
                                    "delivered at fixed steps (mean and std over seeds).")
@@ -75,12 +68,6 @@ def register(subparsers: Any) -> argparse.ArgumentParser:
     s.add_argument("--plot", default=None, metavar="CURVE.png",
                    help="food delivered over steps, mean and band over seeds")
     s.set_defaults(func=cmd_simulate)
-    return p
-
-
-def _no_subcommand(args: argparse.Namespace) -> int:
-    print("evoforage ants: error: choose a subcommand: simulate", file=sys.stderr)
-    return 2
 
 
 def _fail(msg: str) -> int:

@@ -77,6 +77,12 @@ class ForagingPlugin(ProblemPlugin):
 
         return load_study(loaded)
 
+    def add_bench_arguments(self, parser) -> bool:
+        from evoforage.problems.foraging.bench import add_arguments
+
+        add_arguments(parser)
+        return True
+
     def register_commands(self, subparsers) -> None:
         from evoforage.problems.foraging.cli import register
 

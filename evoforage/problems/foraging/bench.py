@@ -1,4 +1,4 @@
-"""``evoforage bench``: where the time of a fitness evaluation goes, measured in one run.
+"""``evoforage bench`` (foraging, the default problem): where the time of a fitness evaluation goes, measured in one run.
 
 Every figure comes from the same world (task, morphology, seed):
 
@@ -194,10 +194,10 @@ def cmd_bench(args) -> int:
     return 0
 
 
-def register(subparsers) -> None:
+def add_arguments(bench) -> None:
+    """The foraging bench's flags, on the ``evoforage bench`` parser."""
     from evoforage.argtypes import positive_int as _positive
 
-    bench = subparsers.add_parser("bench", help="measure the evaluation path against bare physics")
     bench.add_argument("--morphology", default="3U", help="morphology (default 3U)")
     bench.add_argument("--task", default="medium", help="task (default medium)")
     bench.add_argument("--robots", type=_positive, default=20, help="robots (default 20)")
