@@ -27,6 +27,9 @@ Everything is built on scikit-learn estimators (:func:`make_learner`); nothing i
 α = 0.5, β = 0.5, μ = 2 as fixed by the paper). Let ``R(c)`` be the Euclidean distance from ``c``
 to the nearest sample of ``S`` carrying ``c``'s label (∞ if there is none).
 
+Spheres are open (strictly inside), so with α + β = 1 the nearest evidence for ``c``'s class
+is never inside either.
+
 * First sphere, radius ``α·R(c)``: a blamed sample inside it is more similar to ``c`` than
   α times the nearest evidence for ``c``'s class. It is noise unless *strength in numbers*
   protects it: at least ``μ`` *other* samples of its label also lie in the first sphere.
@@ -188,14 +191,14 @@ def metric_noise(X: np.ndarray, y: np.ndarray, Xc: np.ndarray, yc: np.ndarray,
         dist = np.sqrt(((X - x_c) ** 2).sum(axis=1))
         own = dist[y == y_c]
         r = float(own.min()) if own.size else np.inf
-        in_first = dist <= params.alpha * r
+        in_first = dist < params.alpha * r
         first_blamed = [int(b) for b in b_set if in_first[b]]
         for b in first_blamed:
             companions = int(np.count_nonzero(in_first & (y == y[b]))) - 1
             if companions < params.mu:
                 noise.add(b)
         if not first_blamed:
-            in_second = np.flatnonzero(dist <= (params.alpha + params.beta) * r)
+            in_second = np.flatnonzero(dist < (params.alpha + params.beta) * r)
             if in_second.size == 1 and in_second[0] in set(b_set.tolist()):
                 noise.add(int(in_second[0]))
     return np.array(sorted(noise), dtype=np.int64)

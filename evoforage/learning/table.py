@@ -1,0 +1,393 @@
+"""The unlearning experiment and its tables (Sullivan, ElMolla, Squires & Luke,
+"Unlearning from Demonstration", IJCAI 2013, Tables 1-3).
+
+One repetition of one cell (data set, Φ, noise rate, learner):
+
+1. Shuffle the data set and keep the first ⌈Φ·n⌉ points (the paper's sparsity protocol).
+2. Split those 50 % / 20 % / 30 % into a training pool, a corrective pool and a test set
+   (*our choice*: the paper's split is not in the text we follow).
+3. Scale every feature to [0, 1] by its range over training and corrective pools (the
+   learners and the metric flavour need comparable features).
+4. U is the training pool with its true labels. Noise E: each training label is flipped, with
+   probability equal to the noise rate, to one of the other classes uniformly at random;
+   ``S = U`` with those labels wrong.
+5. The noisy model ``M`` is fitted on S; the corrective samples C are the corrective-pool points
+   (true labels) that M misclassifies — all of them.
+6. Columns, each fitted fresh and scored by accuracy on the test set:
+   ``U+C`` (clean labels plus C: the upper bound), ``U+C+E`` (S plus C: the naive approach),
+   ``Metric`` and ``Non-Metric`` (unlearn S with C, then fit on (S − N) ∪ C).
+
+Common random numbers: the shuffle and split of repetition r are shared by every noise rate
+and learner; the flips are shared by every learner. Each (data set, Φ, repetition) draws from
+its own generator, :func:`evoforage.engine.rng.run_generator` of
+:func:`evoforage.engine.rng.evaluation_seed` (seed, key, r), so results do not depend on the
+worker count or on which other cells are run.
+
+Significance (the paper: 95 % level with the appropriate Bonferroni correction; the test is not
+named): two-sided Wilcoxon signed-rank tests over the paired repetitions, Metric vs naive,
+Non-Metric vs naive and Metric vs Non-Metric, at α = 0.05 / m with m the number of tests in
+that Φ's table. Markers: ``*`` (the paper's bold) = significantly above naive; ``^`` (the
+paper's underline) = the significantly higher of Metric and Non-Metric.
+"""
+
+from __future__ import annotations
+
+import math
+import os
+import zlib
+from concurrent.futures import ProcessPoolExecutor
+from dataclasses import dataclass
+from fractions import Fraction
+from typing import Any, Sequence
+
+import numpy as np
+
+from evoforage.engine.rng import evaluation_seed, run_generator
+
+from .unlearning import LEARNER_TITLES, LEARNERS, UnlearningParams, make_learner, unlearn
+
+COLUMNS: tuple[str, ...] = ("U+C", "U+C+E", "Metric", "Non-Metric")
+ALPHA = 0.05
+TEST_NAME = "two-sided Wilcoxon signed-rank over repetitions, Bonferroni over the table, 0.05"
+SPLIT = (0.5, 0.2, 0.3)      # training pool, corrective pool, test set
+
+#: Data set keys -> (title in tables, scikit-learn loader name). Glass is not shipped by
+#: scikit-learn nor by any package that works offline, so Breast Cancer stands in for it.
+DATASETS: dict[str, tuple[str, str]] = {
+    "iris": ("Iris", "load_iris"),
+    "breast-cancer": ("Breast Cancer (for Glass)", "load_breast_cancer"),
+    "wine": ("Wine", "load_wine"),
+}
+DEFAULT_NOISE: tuple[str, ...] = ("1/5", "1/20", "1/100")
+DEFAULT_PHI: tuple[int, ...] = (100, 50, 25)
+DEFAULT_REPEATS = 30
+
+#: The paper's Table 1 (Φ = 100 %), per learner and data set, the 12 values in the order
+#: noise 1/5, 1/20, 1/100 x (U+C, U+C+E, Metric, Non-Metric). Bold/underline are not kept.
+PAPER_TABLE1: dict[str, dict[str, tuple[float, ...]]] = {
+    "1nn": {
+        "Iris": (0.9553, 0.9131, 0.9307, 0.9255, 0.9553, 0.8002, 0.8901, 0.8601, 0.9553, 0.7519, 0.9461, 0.8490),
+        "Glass": (0.6921, 0.6707, 0.6810, 0.6822, 0.6921, 0.6441, 0.6816, 0.6705, 0.6921, 0.5653, 0.6887, 0.6421),
+        "Wine": (0.9533, 0.9370, 0.9464, 0.9442, 0.9533, 0.7998, 0.9506, 0.8722, 0.9533, 0.7566, 0.9520, 0.8488),
+    },
+    "3nn": {
+        "Iris": (0.9537, 0.9409, 0.9468, 0.9492, 0.9537, 0.8887, 0.9361, 0.9295, 0.9537, 0.8539, 0.9370, 0.9331),
+        "Glass": (0.7008, 0.6734, 0.6895, 0.6980, 0.7008, 0.6615, 0.6927, 0.6971, 0.7008, 0.6193, 0.6866, 0.6828),
+        "Wine": (0.9615, 0.9524, 0.9607, 0.9594, 0.9615, 0.8895, 0.9511, 0.9472, 0.9615, 0.8548, 0.9462, 0.9408),
+    },
+    "tree": {
+        "Iris": (0.9459, 0.8705, 0.8915, 0.8877, 0.9459, 0.8029, 0.8497, 0.8535, 0.9459, 0.8014, 0.8765, 0.8616),
+        "Glass": (0.6701, 0.6379, 0.6577, 0.6572, 0.6701, 0.6355, 0.6544, 0.6514, 0.6701, 0.6306, 0.6591, 0.6492),
+        "Wine": (0.9332, 0.8321, 0.8638, 0.8636, 0.9332, 0.7375, 0.8103, 0.7956, 0.9332, 0.7206, 0.8365, 0.8079),
+    },
+    "pruned-tree": {
+        "Iris": (0.9427, 0.9135, 0.9213, 0.9226, 0.9427, 0.8761, 0.9081, 0.9094, 0.9427, 0.8799, 0.9250, 0.9213),
+        "Glass": (0.6711, 0.6330, 0.6520, 0.6529, 0.6711, 0.6274, 0.6460, 0.6426, 0.6711, 0.6301, 0.6501, 0.6496),
+        "Wine": (0.9340, 0.8591, 0.8811, 0.8846, 0.9340, 0.8185, 0.8749, 0.8715, 0.9340, 0.8093, 0.8892, 0.8844),
+    },
+    "svm": {
+        "Iris": (0.9102, 0.3886, 0.4280, 0.9070, 0.9102, 0.7389, 0.8649, 0.8705, 0.9102, 0.7374, 0.8695, 0.8668),
+        "Glass": (0.3346, 0.3311, 0.3163, 0.3393, 0.3346, 0.3329, 0.3313, 0.3284, 0.3346, 0.3249, 0.3259, 0.3350),
+        "Wine": (0.9329, 0.3906, 0.3991, 0.9350, 0.9329, 0.6400, 0.8828, 0.8861, 0.9329, 0.6544, 0.8834, 0.8867),
+    },
+}
+PAPER_NOISE: tuple[str, ...] = ("1/5", "1/20", "1/100")
+#: Our data set key -> the paper's data set whose Table 1 row is shown beside it.
+PAPER_DATASET = {"iris": "Iris", "breast-cancer": "Glass", "wine": "Wine"}
+
+
+def paper_value(learner: str, dataset: str, noise: str, column: str) -> float | None:
+    """The paper's Table 1 figure for a cell (Φ = 100 %), or None if it has none."""
+    row = PAPER_TABLE1.get(learner, {}).get(PAPER_DATASET.get(dataset, ""))
+    if row is None or noise not in PAPER_NOISE:
+        return None
+    return row[PAPER_NOISE.index(noise) * len(COLUMNS) + COLUMNS.index(column)]
+
+
+def parse_noise(text: str) -> float:
+    """A noise rate written ``1/5`` or ``0.2``; must lie in [0, 1)."""
+    value = float(Fraction(text.strip()))
+    if not 0.0 <= value < 1.0:
+        raise ValueError(f"noise rate {text!r} must be in [0, 1)")
+    return value
+
+
+def load_dataset(key: str) -> tuple[np.ndarray, np.ndarray]:
+    import sklearn.datasets
+
+    if key not in DATASETS:
+        raise ValueError(f"unknown data set {key!r} (known: {', '.join(DATASETS)})")
+    data = getattr(sklearn.datasets, DATASETS[key][1])()
+    return np.asarray(data.data, dtype=float), np.asarray(data.target)
+
+
+def _stream_key(*parts: Any) -> int:
+    return zlib.crc32("/".join(str(p) for p in parts).encode())
+
+
+@dataclass(frozen=True)
+class Split:
+    train: np.ndarray       # indices into the data set
+    corrective: np.ndarray
+    test: np.ndarray
+
+
+def draw_split(n: int, phi: int, rng: np.random.Generator) -> Split:
+    """Shuffle, keep the first ⌈Φ % · n⌉, cut 50/20/30 (each part at least one point)."""
+    order = rng.permutation(n)[: max(3, math.ceil(phi * n / 100))]
+    m = len(order)
+    n_train = max(1, round(SPLIT[0] * m))
+    n_corr = max(1, round(SPLIT[1] * m))
+    return Split(order[:n_train], order[n_train:n_train + n_corr], order[n_train + n_corr:])
+
+
+def flip_labels(y: np.ndarray, rate: float, classes: np.ndarray, rng: np.random.Generator
+                ) -> tuple[np.ndarray, np.ndarray]:
+    """Each label flipped with probability ``rate`` to another class, uniformly. Returns the
+    noisy labels and the mask of flipped samples (E)."""
+    flipped = rng.random(len(y)) < rate
+    offsets = rng.integers(1, len(classes), size=len(y))       # drawn for every sample: stable
+    pos = np.searchsorted(classes, y)
+    noisy = np.where(flipped, classes[(pos + offsets) % len(classes)], y)
+    return noisy, flipped
+
+
+def scale_unit(X: np.ndarray, fit_rows: np.ndarray) -> np.ndarray:
+    lo = X[fit_rows].min(axis=0)
+    span = X[fit_rows].max(axis=0) - lo
+    return (X - lo) / np.where(span > 0, span, 1.0)
+
+
+def run_cell(X: np.ndarray, y: np.ndarray, split: Split, noisy: np.ndarray, flipped: np.ndarray,
+             learner: str, random_state: int, params: UnlearningParams = UnlearningParams()
+             ) -> dict[str, Any]:
+    """One repetition of one cell: accuracies of the four columns and removal counts."""
+    Xs = scale_unit(X, np.concatenate([split.train, split.corrective]))
+    Xtr, ytrue, ynoisy = Xs[split.train], y[split.train], noisy
+    Xte, yte = Xs[split.test], y[split.test]
+    estimator = make_learner(learner, random_state)
+    from sklearn.base import clone
+
+    model = clone(estimator).fit(Xtr, ynoisy)
+    Xp, yp = Xs[split.corrective], y[split.corrective]
+    wrong = model.predict(Xp) != yp
+    Xc, yc = Xp[wrong], yp[wrong]
+
+    def score(Xa: np.ndarray, ya: np.ndarray) -> float:
+        return float((clone(estimator).fit(Xa, ya).predict(Xte) == yte).mean())
+
+    out: dict[str, Any] = {
+        "U+C": score(np.vstack([Xtr, Xc]), np.concatenate([ytrue, yc])),
+        "U+C+E": score(np.vstack([Xtr, Xc]), np.concatenate([ynoisy, yc])),
+        "n_train": int(len(ytrue)), "n_noise": int(flipped.sum()), "n_corrective": int(len(yc)),
+    }
+    for column, flavour in (("Metric", "metric"), ("Non-Metric", "non-metric")):
+        res = unlearn(estimator, Xtr, ynoisy, Xc, yc, flavour=flavour, params=params, model=model)
+        out[column] = float((res.model.predict(Xte) == yte).mean())
+        out[f"{column} removed"] = int(len(res.removed))
+        out[f"{column} removed noise"] = int(flipped[res.removed].sum())
+    return out
+
+
+def _repetition_job(job: tuple) -> list[dict[str, Any]]:
+    dataset, phi, noises, learners, rep, seed, params = job
+    X, y = load_dataset(dataset)
+    classes = np.unique(y)
+    rng = run_generator(evaluation_seed(seed, _stream_key(dataset, phi), rep))
+    split = draw_split(len(y), phi, rng)
+    tree_state = int(rng.integers(2**31 - 1))
+    rows = []
+    for noise in noises:
+        noise_rng = run_generator(evaluation_seed(seed, _stream_key(dataset, phi, noise), rep))
+        noisy, flipped = flip_labels(y[split.train], parse_noise(noise), classes, noise_rng)
+        for learner in learners:
+            row = run_cell(X, y, split, noisy, flipped, learner, tree_state, params)
+            row.update(dataset=dataset, phi=phi, noise=noise, learner=learner, rep=rep)
+            rows.append(row)
+    return rows
+
+
+def run_experiment(datasets: Sequence[str], learners: Sequence[str], noises: Sequence[str],
+                   phis: Sequence[int], repeats: int, seed: int = 0, workers: int | None = 1,
+                   params: UnlearningParams = UnlearningParams()) -> list[dict[str, Any]]:
+    """All repetitions of all cells, as a flat list of per-repetition rows (deterministic in
+    ``seed``, whatever ``workers``)."""
+    jobs = [(d, int(p), tuple(noises), tuple(learners), r, int(seed), params)
+            for d in datasets for p in phis for r in range(repeats)]
+    workers = workers or os.cpu_count() or 1
+    if workers <= 1:
+        parts = [_repetition_job(j) for j in jobs]
+    else:
+        with ProcessPoolExecutor(max_workers=workers) as pool:
+            parts = list(pool.map(_repetition_job, jobs, chunksize=max(1, len(jobs) // (4 * workers))))
+    return [row for part in parts for row in part]
+
+
+def _wilcoxon(a: np.ndarray, b: np.ndarray) -> float:
+    from scipy.stats import wilcoxon
+
+    d = np.asarray(a) - np.asarray(b)
+    if not np.any(np.abs(d) > 1e-12):
+        return 1.0
+    return float(wilcoxon(a, b, zero_method="wilcox", alternative="two-sided").pvalue)
+
+
+def summarise(rows: list[dict[str, Any]]) -> list[dict[str, Any]]:
+    """Per cell: column means and standard deviations, removal counts, p-values and markers
+    (Bonferroni over all tests of the cell's Φ table)."""
+    cells: dict[tuple, list[dict[str, Any]]] = {}
+    for row in rows:
+        cells.setdefault((row["phi"], row["learner"], row["dataset"], row["noise"]), []).append(row)
+    n_tests: dict[int, int] = {}
+    for phi, *_ in cells:
+        n_tests[phi] = n_tests.get(phi, 0) + 3
+    out = []
+    for (phi, learner, dataset, noise), group in cells.items():
+        group = sorted(group, key=lambda r: r["rep"])
+        acc = {c: np.array([r[c] for r in group]) for c in COLUMNS}
+        level = ALPHA / n_tests[phi]
+        p = {"Metric": _wilcoxon(acc["Metric"], acc["U+C+E"]),
+             "Non-Metric": _wilcoxon(acc["Non-Metric"], acc["U+C+E"]),
+             "Metric vs Non-Metric": _wilcoxon(acc["Metric"], acc["Non-Metric"])}
+        mean = {c: float(acc[c].mean()) for c in COLUMNS}
+        bold = {c: bool(p[c] < level and mean[c] > mean["U+C+E"]) for c in ("Metric", "Non-Metric")}
+        underline = {"Metric": False, "Non-Metric": False}
+        if p["Metric vs Non-Metric"] < level and mean["Metric"] != mean["Non-Metric"]:
+            underline["Metric" if mean["Metric"] > mean["Non-Metric"] else "Non-Metric"] = True
+        cell = {"phi": phi, "learner": learner, "dataset": dataset, "noise": noise,
+                "repeats": len(group), "mean": mean,
+                "std": {c: float(acc[c].std(ddof=1)) if len(group) > 1 else 0.0 for c in COLUMNS},
+                "p": p, "alpha_corrected": level, "bold": bold, "underline": underline,
+                "paper": ({c: paper_value(learner, dataset, noise, c) for c in COLUMNS}
+                          if phi == 100 else None)}
+        for key in ("n_train", "n_noise", "n_corrective", "Metric removed", "Metric removed noise",
+                    "Non-Metric removed", "Non-Metric removed noise"):
+            cell[key] = float(np.mean([r[key] for r in group]))
+        out.append(cell)
+    return out
+
+
+def trend_checks(cells: list[dict[str, Any]]) -> dict[str, Any]:
+    """The paper's stated trend, checked on the figures: unlearning beats naive (both flavours,
+    mean over cells, at every Φ); metric ahead of non-metric by less than unlearning's gain over
+    naive ("slightly"); the gain over naive shrinking as Φ shrinks."""
+    phis = sorted({c["phi"] for c in cells}, reverse=True)
+    per_phi = {}
+    for phi in phis:
+        group = [c for c in cells if c["phi"] == phi]
+        diff = {k: np.array([c["mean"][a] - c["mean"][b] for c in group])
+                for k, (a, b) in {"metric-naive": ("Metric", "U+C+E"),
+                                  "nonmetric-naive": ("Non-Metric", "U+C+E"),
+                                  "metric-nonmetric": ("Metric", "Non-Metric")}.items()}
+        per_phi[phi] = {
+            "cells": len(group),
+            **{f"mean {k}": float(v.mean()) for k, v in diff.items()},
+            **{f"cells {k} > 0": int((v > 0).sum()) for k, v in diff.items()},
+            "gain over naive": float((diff["metric-naive"].mean() + diff["nonmetric-naive"].mean()) / 2),
+        }
+    beats = all(v["mean metric-naive"] > 0 and v["mean nonmetric-naive"] > 0 for v in per_phi.values())
+    ahead = all(0 < v["mean metric-nonmetric"] < v["gain over naive"] for v in per_phi.values())
+    gains = [per_phi[p]["gain over naive"] for p in phis]
+    shrinking = len(gains) > 1 and all(a > b for a, b in zip(gains, gains[1:]))
+    return {"per_phi": per_phi,
+            "unlearning beats naive": beats,
+            "metric slightly ahead of non-metric": ahead,
+            "gap shrinks as phi shrinks": shrinking if len(gains) > 1 else None}
+
+
+def paper_trend_checks() -> dict[str, Any]:
+    """The same first two checks on the paper's own Table 1."""
+    cells = []
+    for learner, rows in PAPER_TABLE1.items():
+        for dataset, values in rows.items():
+            for i, noise in enumerate(PAPER_NOISE):
+                cells.append({"phi": 100, "mean": dict(zip(COLUMNS, values[4 * i:4 * i + 4]))})
+    return trend_checks(cells)
+
+
+def _fmt(value: float, bold: bool = False, underline: bool = False) -> str:
+    return f"{value:.4f}{'*' if bold else ' '}{'^' if underline else ' '}"
+
+
+def format_table(cells: list[dict[str, Any]], phi: int, datasets: Sequence[str],
+                 learners: Sequence[str], noises: Sequence[str]) -> str:
+    """One Φ table in the paper's layout; at Φ = 100 % a ``paper`` row under each of ours."""
+    index = {(c["learner"], c["dataset"], c["noise"]): c for c in cells if c["phi"] == phi}
+    name_w = max([len("Dataset")] + [len(DATASETS[d][0]) for d in datasets]) + 2
+    col_w = 8 + 4
+    head1 = " " * name_w + " | ".join(f"Noise = {n}".ljust(col_w * 4) for n in noises)
+    head2 = "Dataset".ljust(name_w) + " | ".join("".join(c.ljust(col_w) for c in COLUMNS)
+                                                 for _ in noises)
+    reps = next(iter(index.values()))["repeats"] if index else 0
+    lines = [f"Phi = {phi}%  ({reps} repetitions; * above naive, ^ higher of metric/non-metric, "
+             f"significant at 0.05 Bonferroni)", head1, head2]
+    for learner in learners:
+        lines.append(LEARNER_TITLES[learner])
+        for dataset in datasets:
+            parts, paper_parts = [], []
+            for noise in noises:
+                c = index.get((learner, dataset, noise))
+                if c is None:
+                    parts.append(" " * (col_w * 4))
+                    continue
+                parts.append("".join(_fmt(c["mean"][k], c["bold"].get(k, False),
+                                          c["underline"].get(k, False)).ljust(col_w)
+                                     for k in COLUMNS))
+                pv = [paper_value(learner, dataset, noise, k) for k in COLUMNS]
+                paper_parts.append("".join((f"{v:.4f}" if v is not None else "-").ljust(col_w)
+                                           for v in pv))
+            lines.append(DATASETS[dataset][0].ljust(name_w) + " | ".join(parts))
+            if phi == 100:
+                label = f"  paper {PAPER_DATASET[dataset]}"
+                lines.append(label.ljust(name_w) + " | ".join(paper_parts))
+    return "\n".join(lines)
+
+
+def format_trends(checks: dict[str, Any], paper: dict[str, Any] | None = None) -> str:
+    lines = ["Trend checks (mean over cells of accuracy differences):"]
+    for phi, v in checks["per_phi"].items():
+        lines.append(f"  Phi={phi:>3}%: metric-naive {v['mean metric-naive']:+.4f} "
+                     f"({v['cells metric-naive > 0']}/{v['cells']} cells > 0), "
+                     f"non-metric-naive {v['mean nonmetric-naive']:+.4f} "
+                     f"({v['cells nonmetric-naive > 0']}/{v['cells']}), "
+                     f"metric-non-metric {v['mean metric-nonmetric']:+.4f} "
+                     f"({v['cells metric-nonmetric > 0']}/{v['cells']})")
+    for key in ("unlearning beats naive", "metric slightly ahead of non-metric",
+                "gap shrinks as phi shrinks"):
+        val = checks[key]
+        text = "n/a (one phi)" if val is None else ("holds" if val else "does NOT hold")
+        extra = ""
+        if paper is not None and paper.get(key) is not None:
+            extra = f"   [paper Table 1: {'holds' if paper[key] else 'does NOT hold'}]"
+        lines.append(f"  {key}: {text}{extra}")
+    return "\n".join(lines)
+
+
+def plot(cells: list[dict[str, Any]], path: str, learners: Sequence[str]) -> None:
+    """Mean accuracy of each column over data sets and noise rates, against Φ, per learner."""
+    import matplotlib
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    phis = sorted({c["phi"] for c in cells})
+    fig, axes = plt.subplots(1, len(learners), figsize=(3.2 * len(learners), 3.2), squeeze=False,
+                             sharey=True)
+    for ax, learner in zip(axes[0], learners):
+        for column in COLUMNS:
+            ys = [np.mean([c["mean"][column] for c in cells
+                           if c["learner"] == learner and c["phi"] == p]) for p in phis]
+            ax.plot(phis, ys, marker="o", label=column)
+        ax.set_title(LEARNER_TITLES[learner], fontsize=9)
+        ax.set_xlabel("Phi (%)")
+        ax.set_xticks(phis)
+    axes[0][0].set_ylabel("test accuracy (mean over data sets, noise)")
+    axes[0][0].legend(fontsize=7)
+    fig.tight_layout()
+    fig.savefig(path, dpi=120)
+    plt.close(fig)
+
+
+__all__ = ["COLUMNS", "DATASETS", "DEFAULT_NOISE", "DEFAULT_PHI", "DEFAULT_REPEATS", "LEARNERS",
+           "PAPER_TABLE1", "Split", "draw_split", "flip_labels", "format_table", "format_trends",
+           "load_dataset", "paper_trend_checks", "paper_value", "parse_noise", "plot",
+           "run_cell", "run_experiment", "summarise", "trend_checks"]
