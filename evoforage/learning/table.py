@@ -4,7 +4,7 @@
 One repetition of one cell (data set, Φ, noise rate, learner):
 
 1. Shuffle the data set and keep the first ⌈Φ·n⌉ points (the paper's sparsity protocol).
-2. Split those 50 % / 20 % / 30 % into a training pool, a corrective pool and a test set
+2. Split those 50 % / 20 % / 30 % (rounded) into a training pool, a corrective pool and a test set
    (*our choice*: the paper's split is not in the text we follow).
 3. Scale every feature to [0, 1] by its range over training and corrective pools (the
    learners and the metric flavour need comparable features).
@@ -58,6 +58,9 @@ DATASETS: dict[str, tuple[str, str]] = {
     "breast-cancer": ("Breast Cancer (for Glass)", "load_breast_cancer"),
     "wine": ("Wine", "load_wine"),
 }
+#: Points in each data set (held equal to the loaders in the tests), so that bad sizes are
+#: rejected without loading scikit-learn.
+DATASET_SIZES: dict[str, int] = {"iris": 150, "breast-cancer": 569, "wine": 178}
 DEFAULT_NOISE: tuple[str, ...] = ("1/5", "1/20", "1/100")
 DEFAULT_PHI: tuple[int, ...] = (100, 50, 25)
 DEFAULT_REPEATS = 30
@@ -106,7 +109,10 @@ def paper_value(learner: str, dataset: str, noise: str, column: str) -> float | 
 
 def parse_noise(text: str) -> float:
     """A noise rate written ``1/5`` or ``0.2``; must lie in [0, 1)."""
-    value = float(Fraction(text.strip()))
+    try:
+        value = float(Fraction(text.strip()))
+    except (ValueError, ZeroDivisionError, OverflowError):
+        raise ValueError(f"noise rate {text!r} is not a number such as 1/5 or 0.2") from None
     if not 0.0 <= value < 1.0:
         raise ValueError(f"noise rate {text!r} must be in [0, 1)")
     return value
@@ -132,13 +138,27 @@ class Split:
     test: np.ndarray
 
 
-def draw_split(n: int, phi: int, rng: np.random.Generator) -> Split:
-    """Shuffle, keep the first ⌈Φ % · n⌉, cut 50/20/30 (each part at least one point)."""
-    order = rng.permutation(n)[: max(3, math.ceil(phi * n / 100))]
-    m = len(order)
-    n_train = max(1, round(SPLIT[0] * m))
-    n_corr = max(1, round(SPLIT[1] * m))
-    return Split(order[:n_train], order[n_train:n_train + n_corr], order[n_train + n_corr:])
+#: Fewest points a data set may keep at a given Φ (the CLI rejects smaller Φ).
+MIN_POINTS = 15
+
+
+def points_at(n: int, phi: int) -> int:
+    return math.ceil(phi * n / 100)
+
+
+def draw_split(y: np.ndarray, phi: int, rng: np.random.Generator) -> Split:
+    """Shuffle, keep the first ⌈Φ % · n⌉, cut 50/20/30. A draw whose training pool holds a
+    single class is drawn again (*our choice*: no learner can be fitted on it)."""
+    m = points_at(len(y), phi)
+    if m < MIN_POINTS:
+        raise ValueError(f"phi={phi}% keeps {m} points; at least {MIN_POINTS} are needed")
+    n_train = round(SPLIT[0] * m)
+    n_corr = round(SPLIT[1] * m)
+    for _ in range(1000):
+        order = rng.permutation(len(y))[:m]
+        if np.unique(y[order[:n_train]]).size >= 2:
+            return Split(order[:n_train], order[n_train:n_train + n_corr], order[n_train + n_corr:])
+    raise ValueError(f"phi={phi}%: no training pool with two classes in 1000 draws")
 
 
 def flip_labels(y: np.ndarray, rate: float, classes: np.ndarray, rng: np.random.Generator
@@ -194,7 +214,7 @@ def _repetition_job(job: tuple) -> list[dict[str, Any]]:
     X, y = load_dataset(dataset)
     classes = np.unique(y)
     rng = run_generator(evaluation_seed(seed, _stream_key(dataset, phi), rep))
-    split = draw_split(len(y), phi, rng)
+    split = draw_split(y, phi, rng)
     tree_state = int(rng.integers(2**31 - 1))
     rows = []
     for noise in noises:
@@ -313,7 +333,8 @@ def format_table(cells: list[dict[str, Any]], phi: int, datasets: Sequence[str],
                  learners: Sequence[str], noises: Sequence[str]) -> str:
     """One Φ table in the paper's layout; at Φ = 100 % a ``paper`` row under each of ours."""
     index = {(c["learner"], c["dataset"], c["noise"]): c for c in cells if c["phi"] == phi}
-    name_w = max([len("Dataset")] + [len(DATASETS[d][0]) for d in datasets]) + 2
+    name_w = max([len("Dataset")] + [len(DATASETS[d][0]) for d in datasets]
+                 + [len(f"  paper {PAPER_DATASET[d]}") for d in datasets]) + 2
     col_w = 8 + 4
     head1 = " " * name_w + " | ".join(f"Noise = {n}".ljust(col_w * 4) for n in noises)
     head2 = "Dataset".ljust(name_w) + " | ".join("".join(c.ljust(col_w) for c in COLUMNS)
@@ -387,7 +408,7 @@ def plot(cells: list[dict[str, Any]], path: str, learners: Sequence[str]) -> Non
     plt.close(fig)
 
 
-__all__ = ["COLUMNS", "DATASETS", "DEFAULT_NOISE", "DEFAULT_PHI", "DEFAULT_REPEATS", "LEARNERS",
+__all__ = ["COLUMNS", "DATASET_SIZES", "DATASETS", "DEFAULT_NOISE", "DEFAULT_PHI", "DEFAULT_REPEATS", "LEARNERS",
            "PAPER_TABLE1", "Split", "draw_split", "flip_labels", "format_table", "format_trends",
-           "load_dataset", "paper_trend_checks", "paper_value", "parse_noise", "plot",
+           "load_dataset", "MIN_POINTS", "paper_trend_checks", "points_at", "paper_value", "parse_noise", "plot",
            "run_cell", "run_experiment", "summarise", "trend_checks"]

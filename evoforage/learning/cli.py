@@ -1,0 +1,173 @@
+"""``evoforage unlearn ...`` subcommands.
+
+Wire into the main parser with::
+
+    from evoforage.learning.cli import register
+    register(subparsers)          # adds "unlearn" with "table"
+    args = parser.parse_args(); sys.exit(args.func(args))
+
+Each handler is ``(args) -> int``; bad input prints one line on stderr and returns 2. Heavy
+imports (scikit-learn, scipy, matplotlib) happen inside the handlers; registering imports
+numpy only.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+import time
+from typing import Any
+
+from .table import (DATASET_SIZES, DATASETS, DEFAULT_NOISE, DEFAULT_PHI, DEFAULT_REPEATS,
+                    MIN_POINTS, parse_noise, points_at)
+from .unlearning import LEARNERS
+
+DATASET_KEYS = tuple(DATASETS)
+
+
+class _BadInput(Exception):
+    pass
+
+
+def register(subparsers: Any) -> argparse.ArgumentParser:
+    """Add the ``unlearn`` subcommand (with ``table``)."""
+    p = subparsers.add_parser(
+        "unlearn", help="unlearning noisy samples with corrective samples",
+        description="Unlearning from demonstration (Sullivan, ElMolla, Squires & Luke, IJCAI 2013).")
+    sub = p.add_subparsers(dest="unlearn_command", metavar="{table}")
+    p.set_defaults(func=_no_subcommand)
+
+    t = sub.add_parser("table", help="the paper's Table 1-3 protocol over repetitions")
+    t.add_argument("--datasets", default=",".join(DATASET_KEYS),
+                   help="comma-separated: iris, breast-cancer (stands in for Glass), wine")
+    t.add_argument("--learners", default=",".join(LEARNERS),
+                   help=f"comma-separated: {', '.join(LEARNERS)}")
+    t.add_argument("--noise", default=",".join(DEFAULT_NOISE),
+                   help="comma-separated label-flip rates, as 1/5 or 0.2 (default %(default)s)")
+    t.add_argument("--phi", default=",".join(map(str, DEFAULT_PHI)),
+                   help="comma-separated data sizes in percent (default %(default)s)")
+    t.add_argument("--repeats", default=DEFAULT_REPEATS,
+                   help=f"repetitions per cell (default {DEFAULT_REPEATS})")
+    t.add_argument("--seed", default=0, help="base seed (default 0)")
+    t.add_argument("--workers", default=None, help="processes (default: os.cpu_count())")
+    t.add_argument("--json", action="store_true", help="print one JSON object")
+    t.add_argument("--plot", default=None, metavar="PNG",
+                   help="mean accuracy per column against Phi, one panel per learner")
+    t.set_defaults(func=cmd_table)
+    return p
+
+
+def _no_subcommand(args: argparse.Namespace) -> int:
+    return _fail("choose a subcommand: table")
+
+
+def _fail(msg: str) -> int:
+    print(f"evoforage unlearn: error: {msg}", file=sys.stderr)
+    return 2
+
+
+def _int_option(value: Any, flag: str, minimum: int) -> int:
+    """Integer options are parsed here rather than by argparse so that every bad input takes
+    the same path: one line on stderr, exit code 2."""
+    try:
+        number = int(str(value).strip())
+    except ValueError:
+        raise _BadInput(f"{flag} must be an integer (got {value!r})") from None
+    if number < minimum:
+        raise _BadInput(f"{flag} must be at least {minimum} (got {number})")
+    return number
+
+
+def _choices(text: str, known: tuple[str, ...], flag: str) -> list[str]:
+    items = [x.strip().lower() for x in text.split(",") if x.strip()]
+    if not items:
+        raise _BadInput(f"{flag}: nothing given")
+    for item in items:
+        if item not in known:
+            raise _BadInput(f"{flag}: unknown {item!r} (known: {', '.join(known)})")
+    if len(set(items)) != len(items):
+        raise _BadInput(f"{flag}: repeated entry in {text!r}")
+    return items
+
+
+def _noises(text: str) -> list[str]:
+    items = [x.strip() for x in text.split(",") if x.strip()]
+    if not items:
+        raise _BadInput("--noise: nothing given")
+    for item in items:
+        try:
+            parse_noise(item)
+        except ValueError:
+            raise _BadInput(f"--noise: {item!r} is not a rate in [0, 1) such as 1/5 or 0.2") from None
+    if len(set(items)) != len(items):
+        raise _BadInput(f"--noise: repeated entry in {text!r}")
+    return items
+
+
+def _phis(text: str) -> list[int]:
+    items = [x.strip() for x in text.split(",") if x.strip()]
+    if not items:
+        raise _BadInput("--phi: nothing given")
+    out = []
+    for item in items:
+        try:
+            value = int(item.rstrip("%"))
+        except ValueError:
+            raise _BadInput(f"--phi: {item!r} is not a whole percentage") from None
+        if not 1 <= value <= 100:
+            raise _BadInput(f"--phi: {value} must be between 1 and 100")
+        out.append(value)
+    if len(set(out)) != len(out):
+        raise _BadInput(f"--phi: repeated entry in {text!r}")
+    return out
+
+
+def _check_sizes(datasets: list[str], phis: list[int]) -> None:
+    for d in datasets:
+        for phi in phis:
+            if points_at(DATASET_SIZES[d], phi) < MIN_POINTS:
+                raise _BadInput(f"--phi: {phi}% of {d} keeps {points_at(DATASET_SIZES[d], phi)} "
+                                f"points; at least {MIN_POINTS} are needed")
+
+
+def cmd_table(args: argparse.Namespace) -> int:
+    """``evoforage unlearn table``."""
+    try:
+        datasets = _choices(args.datasets, DATASET_KEYS, "--datasets")
+        learners = _choices(args.learners, LEARNERS, "--learners")
+        noises = _noises(args.noise)
+        phis = _phis(args.phi)
+        _check_sizes(datasets, phis)
+        repeats = _int_option(args.repeats, "--repeats", 1)
+        seed = _int_option(args.seed, "--seed", 0)
+        workers = None if args.workers is None else _int_option(args.workers, "--workers", 1)
+        if args.plot is not None and not str(args.plot).lower().endswith(".png"):
+            raise _BadInput(f"--plot must name a .png file (got {args.plot!r})")
+    except _BadInput as exc:
+        return _fail(str(exc))
+    from . import table as tb
+
+    t0 = time.perf_counter()
+    rows = tb.run_experiment(datasets, learners, noises, phis, repeats, seed=seed, workers=workers)
+    cells = tb.summarise(rows)
+    wall = time.perf_counter() - t0
+    checks = tb.trend_checks(cells)
+    paper_checks = tb.paper_trend_checks()
+    if args.plot:
+        try:
+            tb.plot(cells, args.plot, learners)
+        except OSError as exc:
+            return _fail(f"--plot: cannot write {args.plot!r}: {exc.strerror or exc}")
+    if args.json:
+        print(json.dumps({"datasets": datasets, "learners": learners, "noise": noises,
+                          "phi": phis, "repeats": repeats, "seed": seed, "test": tb.TEST_NAME,
+                          "cells": cells, "trend": checks, "paper_trend": paper_checks,
+                          "wall_seconds": wall}))
+        return 0
+    for phi in phis:
+        print(tb.format_table(cells, phi, datasets, learners, noises))
+        print()
+    print(tb.format_trends(checks, paper_checks if 100 in phis else None))
+    print(f"\n{len(rows)} cell repetitions in {wall:.1f} s; test: {tb.TEST_NAME}")
+    return 0
