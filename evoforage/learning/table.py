@@ -288,9 +288,15 @@ def summarise(rows: list[dict[str, Any]]) -> list[dict[str, Any]]:
 
 
 def trend_checks(cells: list[dict[str, Any]]) -> dict[str, Any]:
-    """The paper's stated trend, checked on the figures: unlearning beats naive (both flavours,
-    mean over cells, at every Φ); metric ahead of non-metric by less than unlearning's gain over
-    naive ("slightly"); the gain over naive shrinking as Φ shrinks."""
+    """The paper's stated trend, checked on the figures, at every Φ:
+
+    * unlearning beats naive: both flavours' mean accuracy over the cells is above naive's;
+    * metric slightly ahead of non-metric: metric is above non-metric in more cells than it is
+      below ("in general"; a count, so that a few large differences do not decide), and its
+      mean lead is smaller than unlearning's mean gain over naive ("slightly");
+    * the gap shrinks as Φ shrinks: unlearning's mean gain over naive (the two flavours
+      averaged) falls strictly from each Φ to the next smaller one.
+    """
     phis = sorted({c["phi"] for c in cells}, reverse=True)
     per_phi = {}
     for phi in phis:
@@ -303,16 +309,18 @@ def trend_checks(cells: list[dict[str, Any]]) -> dict[str, Any]:
             "cells": len(group),
             **{f"mean {k}": float(v.mean()) for k, v in diff.items()},
             **{f"cells {k} > 0": int((v > 0).sum()) for k, v in diff.items()},
+            **{f"cells {k} < 0": int((v < 0).sum()) for k, v in diff.items()},
             "gain over naive": float((diff["metric-naive"].mean() + diff["nonmetric-naive"].mean()) / 2),
         }
     beats = all(v["mean metric-naive"] > 0 and v["mean nonmetric-naive"] > 0 for v in per_phi.values())
-    ahead = all(0 < v["mean metric-nonmetric"] < v["gain over naive"] for v in per_phi.values())
+    ahead = all(v["cells metric-nonmetric > 0"] > v["cells metric-nonmetric < 0"]
+                and v["mean metric-nonmetric"] < v["gain over naive"] for v in per_phi.values())
     gains = [per_phi[p]["gain over naive"] for p in phis]
-    shrinking = len(gains) > 1 and all(a > b for a, b in zip(gains, gains[1:]))
+    shrinking = all(a > b for a, b in zip(gains, gains[1:])) if len(gains) > 1 else None
     return {"per_phi": per_phi,
             "unlearning beats naive": beats,
             "metric slightly ahead of non-metric": ahead,
-            "gap shrinks as phi shrinks": shrinking if len(gains) > 1 else None}
+            "gap shrinks as phi shrinks": shrinking}
 
 
 def paper_trend_checks() -> dict[str, Any]:
@@ -372,7 +380,8 @@ def format_trends(checks: dict[str, Any], paper: dict[str, Any] | None = None) -
                      f"non-metric-naive {v['mean nonmetric-naive']:+.4f} "
                      f"({v['cells nonmetric-naive > 0']}/{v['cells']}), "
                      f"metric-non-metric {v['mean metric-nonmetric']:+.4f} "
-                     f"({v['cells metric-nonmetric > 0']}/{v['cells']})")
+                     f"(above in {v['cells metric-nonmetric > 0']}, below in "
+                     f"{v['cells metric-nonmetric < 0']} of {v['cells']})")
     for key in ("unlearning beats naive", "metric slightly ahead of non-metric",
                 "gap shrinks as phi shrinks"):
         val = checks[key]

@@ -1,0 +1,72 @@
+"""``unlearn table`` through a parser of our own that calls ``register``."""
+
+from __future__ import annotations
+
+import argparse
+import json
+
+import pytest
+
+from evoforage.learning.cli import register
+
+
+def run(argv: list[str]) -> int:
+    parser = argparse.ArgumentParser(prog="evoforage")
+    register(parser.add_subparsers(dest="command"))
+    args = parser.parse_args(argv)
+    return args.func(args)
+
+
+@pytest.mark.parametrize("argv, message", [
+    (["unlearn"], "choose a subcommand"),
+    (["unlearn", "table", "--datasets", "glass"], "--datasets: unknown 'glass'"),
+    (["unlearn", "table", "--datasets", ","], "--datasets: nothing given"),
+    (["unlearn", "table", "--learners", "nb"], "--learners: unknown 'nb'"),
+    (["unlearn", "table", "--learners", "svm,svm"], "repeated"),
+    (["unlearn", "table", "--noise", "1/0"], "--noise: '1/0'"),
+    (["unlearn", "table", "--noise", "1.5"], "--noise: '1.5'"),
+    (["unlearn", "table", "--phi", "abc"], "--phi: 'abc'"),
+    (["unlearn", "table", "--phi", "120"], "between 1 and 100"),
+    (["unlearn", "table", "--phi", "5"], "5% of iris keeps 8 points"),
+    (["unlearn", "table", "--repeats", "0"], "--repeats must be at least 1"),
+    (["unlearn", "table", "--repeats", "many"], "--repeats must be an integer"),
+    (["unlearn", "table", "--seed", "-1"], "--seed must be at least 0"),
+    (["unlearn", "table", "--workers", "0"], "--workers must be at least 1"),
+    (["unlearn", "table", "--plot", "out.pdf"], "--plot must name a .png"),
+])
+def test_bad_input_is_one_line_and_exit_2(argv, message, capsys):
+    assert run(argv) == 2
+    out, err = capsys.readouterr()
+    assert out == ""
+    assert err.count("\n") == 1 and err.startswith("evoforage unlearn: error: ")
+    assert message in err
+
+
+def test_unwritable_plot_is_exit_2(tmp_path, capsys):
+    argv = ["unlearn", "table", "--datasets", "iris", "--learners", "1nn", "--noise", "1/5",
+            "--phi", "100", "--repeats", "2", "--workers", "1",
+            "--plot", str(tmp_path / "missing" / "u.png")]
+    assert run(argv) == 2
+    err = capsys.readouterr().err
+    assert err.count("\n") == 1 and "--plot: cannot write" in err
+
+
+def test_table_text_json_and_plot(tmp_path, capsys):
+    base = ["unlearn", "table", "--datasets", "iris,wine", "--learners", "1nn,tree",
+            "--noise", "1/5,1/20", "--phi", "100,50", "--repeats", "3", "--workers", "1"]
+    assert run(base + ["--plot", str(tmp_path / "u.png")]) == 0
+    text = capsys.readouterr().out
+    assert "Phi = 100%" in text and "Phi = 50%" in text
+    assert "Decision Tree (Unpruned)" in text and "paper Wine" in text
+    assert "unlearning beats naive:" in text and "[paper Table 1:" in text
+    assert (tmp_path / "u.png").stat().st_size > 0
+    assert run(base + ["--json"]) == 0
+    data = json.loads(capsys.readouterr().out)
+    assert data["repeats"] == 3 and data["noise"] == ["1/5", "1/20"] and data["phi"] == [100, 50]
+    assert len(data["cells"]) == 2 * 2 * 2 * 2
+    assert set(data["trend"]) >= {"unlearning beats naive", "metric slightly ahead of non-metric",
+                                  "gap shrinks as phi shrinks"}
+    # same seed, same figures
+    assert run(base + ["--json"]) == 0
+    again = json.loads(capsys.readouterr().out)
+    assert [c["mean"] for c in again["cells"]] == [c["mean"] for c in data["cells"]]
