@@ -410,7 +410,8 @@ def plot(cells: list[dict[str, Any]], path: str, learners: Sequence[str]) -> Non
         ax.set_title(LEARNER_TITLES[learner], fontsize=9)
         ax.set_xlabel("Phi (%)")
         ax.set_xticks(phis)
-    axes[0][0].set_ylabel("test accuracy (mean over data sets, noise)")
+        ax.invert_xaxis()                      # data shrinking to the right, as in Tables 1-3
+    axes[0][0].set_ylabel("mean test accuracy")
     axes[0][0].legend(fontsize=7)
     fig.tight_layout()
     fig.savefig(path, dpi=120)
