@@ -19,7 +19,7 @@ import sys
 import time
 from typing import Any
 
-from .table import (DATASET_SIZES, DATASETS, DEFAULT_NOISE, DEFAULT_PHI, DEFAULT_REPEATS,
+from .table import (DATASET_POINTS, DATASETS, DEFAULT_NOISE, DEFAULT_PHI, DEFAULT_REPEATS,
                     MIN_POINTS, parse_noise, points_at)
 from .unlearning import LEARNERS
 
@@ -126,8 +126,8 @@ def _phis(text: str) -> list[int]:
 def _check_sizes(datasets: list[str], phis: list[int]) -> None:
     for d in datasets:
         for phi in phis:
-            if points_at(DATASET_SIZES[d], phi) < MIN_POINTS:
-                raise _BadInput(f"--phi: {phi}% of {d} keeps {points_at(DATASET_SIZES[d], phi)} "
+            if points_at(DATASET_POINTS[d], phi) < MIN_POINTS:
+                raise _BadInput(f"--phi: {phi}% of {d} keeps {points_at(DATASET_POINTS[d], phi)} "
                                 f"points; at least {MIN_POINTS} are needed")
 
 

@@ -3,7 +3,9 @@
 
 One repetition of one cell (data set, Φ, noise rate, learner):
 
-1. Shuffle the data set and keep the first ⌈Φ·n⌉ points (the paper's sparsity protocol).
+1. Shuffle the data set and keep the first ⌈Φ·n⌉ points (the paper's sparsity protocol);
+   n is the data set's size, except for Breast Cancer, standing in for Glass, where it is
+   Glass's 214.
 2. Split those 50 % / 20 % / 30 % (rounded) into a training pool, a corrective pool and a test set
    (*our choice*: the paper's split is not in the text we follow).
 3. Scale every feature to [0, 1] by its range over training and corrective pools (the
@@ -55,12 +57,15 @@ SPLIT = (0.5, 0.2, 0.3)      # training pool, corrective pool, test set
 #: scikit-learn nor by any package that works offline, so Breast Cancer stands in for it.
 DATASETS: dict[str, tuple[str, str]] = {
     "iris": ("Iris", "load_iris"),
-    "breast-cancer": ("Breast Cancer (for Glass)", "load_breast_cancer"),
+    "breast-cancer": ("Breast Cancer (for Glass)", "load_breast_cancer"),   # 214 of 569 points
     "wine": ("Wine", "load_wine"),
 }
-#: Points in each data set (held equal to the loaders in the tests), so that bad sizes are
-#: rejected without loading scikit-learn.
+#: Points in each loaded data set (held equal to the loaders in the tests), so that bad sizes
+#: are rejected without loading scikit-learn.
 DATASET_SIZES: dict[str, int] = {"iris": 150, "breast-cancer": 569, "wine": 178}
+#: Points a repetition uses at Φ = 100 %: all of Iris and Wine; of Breast Cancer as many as
+#: Glass has (214), drawn afresh each repetition, so that the stand-in is as sparse as Glass.
+DATASET_POINTS: dict[str, int] = {"iris": 150, "breast-cancer": 214, "wine": 178}
 DEFAULT_NOISE: tuple[str, ...] = ("1/5", "1/20", "1/100")
 DEFAULT_PHI: tuple[int, ...] = (100, 50, 25)
 DEFAULT_REPEATS = 30
@@ -146,10 +151,12 @@ def points_at(n: int, phi: int) -> int:
     return math.ceil(phi * n / 100)
 
 
-def draw_split(y: np.ndarray, phi: int, rng: np.random.Generator) -> Split:
-    """Shuffle, keep the first ⌈Φ % · n⌉, cut 50/20/30. A draw whose training pool holds a
-    single class is drawn again (*our choice*: no learner can be fitted on it)."""
-    m = points_at(len(y), phi)
+def draw_split(y: np.ndarray, phi: int, rng: np.random.Generator, points: int | None = None
+               ) -> Split:
+    """Shuffle, keep the first ⌈Φ % · points⌉ (``points`` defaults to all), cut 50/20/30. A draw
+    whose training pool holds a single class is drawn again (*our choice*: no learner can be
+    fitted on it)."""
+    m = points_at(len(y) if points is None else min(points, len(y)), phi)
     if m < MIN_POINTS:
         raise ValueError(f"phi={phi}% keeps {m} points; at least {MIN_POINTS} are needed")
     n_train = round(SPLIT[0] * m)
@@ -210,11 +217,20 @@ def run_cell(X: np.ndarray, y: np.ndarray, split: Split, noisy: np.ndarray, flip
 
 
 def _repetition_job(job: tuple) -> list[dict[str, Any]]:
-    dataset, phi, noises, learners, rep, seed, params = job
+    from threadpoolctl import threadpool_limits
+
+    # One thread per job: the data are tiny, and scikit-learn's OpenMP neighbour searches
+    # oversubscribe the cores (50 ms instead of well under 1 ms per query on a busy machine).
+    with threadpool_limits(limits=1):
+        return _repetition_rows(*job)
+
+
+def _repetition_rows(dataset: str, phi: int, noises: Sequence[str], learners: Sequence[str],
+                     rep: int, seed: int, params: UnlearningParams) -> list[dict[str, Any]]:
     X, y = load_dataset(dataset)
     classes = np.unique(y)
     rng = run_generator(evaluation_seed(seed, _stream_key(dataset, phi), rep))
-    split = draw_split(y, phi, rng)
+    split = draw_split(y, phi, rng, DATASET_POINTS[dataset])
     tree_state = int(rng.integers(2**31 - 1))
     rows = []
     for noise in noises:
@@ -418,7 +434,7 @@ def plot(cells: list[dict[str, Any]], path: str, learners: Sequence[str]) -> Non
     plt.close(fig)
 
 
-__all__ = ["COLUMNS", "DATASET_SIZES", "DATASETS", "DEFAULT_NOISE", "DEFAULT_PHI", "DEFAULT_REPEATS", "LEARNERS",
+__all__ = ["COLUMNS", "DATASET_POINTS", "DATASET_SIZES", "DATASETS", "DEFAULT_NOISE", "DEFAULT_PHI", "DEFAULT_REPEATS", "LEARNERS",
            "PAPER_TABLE1", "Split", "draw_split", "flip_labels", "format_table", "format_trends",
            "load_dataset", "MIN_POINTS", "paper_trend_checks", "points_at", "paper_value", "parse_noise", "plot",
            "run_cell", "run_experiment", "summarise", "trend_checks"]

@@ -72,11 +72,13 @@ LEARNER_TITLES: dict[str, str] = {
 }
 LEARNERS: tuple[str, ...] = tuple(LEARNER_TITLES)
 
-#: Cost-complexity pruning strength of the "pruned" tree. scikit-learn has no C4.5
-#: confidence pruning; minimal cost-complexity pruning is its pruning, and 0.01 removes
-#: subtrees whose impurity decrease per extra leaf is under 1 % (on Iris: ~4-6 leaves
-#: instead of ~8-10).
-PRUNED_TREE_CCP_ALPHA = 0.01
+#: Cost-complexity pruning strength of the "pruned" tree. scikit-learn has no C4.5 confidence
+#: pruning; minimal cost-complexity pruning is its post-pruning. At 0.03 a subtree survives only
+#: if it lowers the tree's weighted Gini impurity by 0.03 per extra leaf: on a full training
+#: pool (75-107 points) that prunes leaves cut out for one or two odd samples (Iris with 1/5
+#: noise: about 4 leaves instead of 25). The threshold is absolute, so it prunes less as the
+#: pool shrinks (at Φ = 25 % hardly at all), as cost-complexity pruning does.
+PRUNED_TREE_CCP_ALPHA = 0.03
 
 FLAVOURS: tuple[str, ...] = ("metric", "non-metric")
 

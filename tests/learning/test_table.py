@@ -13,7 +13,16 @@ def test_dataset_sizes_match_the_loaders():
     for key, size in tb.DATASET_SIZES.items():
         X, y = tb.load_dataset(key)
         assert len(X) == len(y) == size
-    assert list(tb.DATASETS) == list(tb.DATASET_SIZES)
+    assert list(tb.DATASETS) == list(tb.DATASET_SIZES) == list(tb.DATASET_POINTS)
+    assert all(tb.DATASET_POINTS[k] <= n for k, n in tb.DATASET_SIZES.items())
+
+
+def test_breast_cancer_uses_as_many_points_as_glass():
+    y = tb.load_dataset("breast-cancer")[1]
+    a = tb.draw_split(y, 100, run_generator(0), tb.DATASET_POINTS["breast-cancer"])
+    b = tb.draw_split(y, 100, run_generator(1), tb.DATASET_POINTS["breast-cancer"])
+    assert len(a.train) + len(a.corrective) + len(a.test) == 214
+    assert set(a.train.tolist()) != set(b.train.tolist())       # a fresh draw each repetition
 
 
 def test_paper_table1_lookup():
