@@ -14,6 +14,7 @@ numpy only.
 from __future__ import annotations
 
 import argparse
+import dataclasses
 import json
 import sys
 import time
@@ -21,7 +22,7 @@ from typing import Any
 
 from .table import (DATASET_POINTS, DATASETS, DEFAULT_NOISE, DEFAULT_PHI, DEFAULT_REPEATS,
                     MIN_POINTS, parse_noise, points_at)
-from .unlearning import LEARNERS
+from .unlearning import LEARNERS, UnlearningParams
 
 DATASET_KEYS = tuple(DATASETS)
 
@@ -51,6 +52,16 @@ def register(subparsers: Any) -> argparse.ArgumentParser:
                    help=f"repetitions per cell (default {DEFAULT_REPEATS})")
     t.add_argument("--seed", default=0, help="base seed (default 0)")
     t.add_argument("--workers", default=None, help="processes (default: os.cpu_count())")
+    t.add_argument("--alpha", default=None,
+                   help="metric: first hypersphere's scale of R(c) (default 0.5, the paper's)")
+    t.add_argument("--beta", default=None,
+                   help="metric: second hypersphere, added to alpha (default 0.5)")
+    t.add_argument("--mu", default=None,
+                   help="metric: other same-label samples that protect a blamed one (default 2)")
+    t.add_argument("--threshold", default=None,
+                   help="non-metric: noise if own-label support <= 1 - threshold (default 0.9)")
+    t.add_argument("--svm-blamed", default=None,
+                   help="support vectors blamed per corrective sample (default 2)")
     t.add_argument("--json", action="store_true", help="print one JSON object")
     t.add_argument("--plot", default=None, metavar="PNG",
                    help="mean accuracy per column against Phi, one panel per learner")
@@ -123,6 +134,31 @@ def _phis(text: str) -> list[int]:
     return out
 
 
+def _float_option(value: Any, flag: str, low: float, high: float) -> float:
+    try:
+        number = float(str(value).strip())
+    except ValueError:
+        raise _BadInput(f"{flag} must be a number (got {value!r})") from None
+    if not low <= number <= high:
+        raise _BadInput(f"{flag} must be between {low:g} and {high:g} (got {number:g})")
+    return number
+
+
+def _params(args: argparse.Namespace) -> UnlearningParams:
+    given = {}
+    if args.alpha is not None:
+        given["alpha"] = _float_option(args.alpha, "--alpha", 0.0, 10.0)
+    if args.beta is not None:
+        given["beta"] = _float_option(args.beta, "--beta", 0.0, 10.0)
+    if args.mu is not None:
+        given["mu"] = _int_option(args.mu, "--mu", 0)
+    if args.threshold is not None:
+        given["threshold"] = _float_option(args.threshold, "--threshold", 0.0, 1.0)
+    if args.svm_blamed is not None:
+        given["svm_blamed"] = _int_option(args.svm_blamed, "--svm-blamed", 1)
+    return UnlearningParams(**given)
+
+
 def _check_sizes(datasets: list[str], phis: list[int]) -> None:
     for d in datasets:
         for phi in phis:
@@ -142,6 +178,7 @@ def cmd_table(args: argparse.Namespace) -> int:
         repeats = _int_option(args.repeats, "--repeats", 1)
         seed = _int_option(args.seed, "--seed", 0)
         workers = None if args.workers is None else _int_option(args.workers, "--workers", 1)
+        params = _params(args)
         if args.plot is not None and not str(args.plot).lower().endswith(".png"):
             raise _BadInput(f"--plot must name a .png file (got {args.plot!r})")
     except _BadInput as exc:
@@ -149,7 +186,8 @@ def cmd_table(args: argparse.Namespace) -> int:
     from . import table as tb
 
     t0 = time.perf_counter()
-    rows = tb.run_experiment(datasets, learners, noises, phis, repeats, seed=seed, workers=workers)
+    rows = tb.run_experiment(datasets, learners, noises, phis, repeats, seed=seed, workers=workers,
+                             params=params)
     cells = tb.summarise(rows)
     wall = time.perf_counter() - t0
     checks = tb.trend_checks(cells)
@@ -162,6 +200,7 @@ def cmd_table(args: argparse.Namespace) -> int:
     if args.json:
         print(json.dumps({"datasets": datasets, "learners": learners, "noise": noises,
                           "phi": phis, "repeats": repeats, "seed": seed, "test": tb.TEST_NAME,
+                          "params": dataclasses.asdict(params),
                           "cells": cells, "trend": checks, "paper_trend": paper_checks,
                           "wall_seconds": wall}))
         return 0

@@ -68,7 +68,7 @@ DATASET_SIZES: dict[str, int] = {"iris": 150, "breast-cancer": 569, "wine": 178}
 DATASET_POINTS: dict[str, int] = {"iris": 150, "breast-cancer": 214, "wine": 178}
 DEFAULT_NOISE: tuple[str, ...] = ("1/5", "1/20", "1/100")
 DEFAULT_PHI: tuple[int, ...] = (100, 50, 25)
-DEFAULT_REPEATS = 30
+DEFAULT_REPEATS = 50
 
 #: The paper's Table 1 (Φ = 100 %), per learner and data set, the 12 values in the order
 #: noise 1/5, 1/20, 1/100 x (U+C, U+C+E, Metric, Non-Metric). Bold/underline are not kept.

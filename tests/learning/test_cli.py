@@ -33,6 +33,11 @@ def run(argv: list[str]) -> int:
     (["unlearn", "table", "--seed", "-1"], "--seed must be at least 0"),
     (["unlearn", "table", "--workers", "0"], "--workers must be at least 1"),
     (["unlearn", "table", "--plot", "out.pdf"], "--plot must name a .png"),
+    (["unlearn", "table", "--alpha", "big"], "--alpha must be a number"),
+    (["unlearn", "table", "--beta", "-1"], "--beta must be between 0 and 10"),
+    (["unlearn", "table", "--mu", "1.5"], "--mu must be an integer"),
+    (["unlearn", "table", "--threshold", "1.2"], "--threshold must be between 0 and 1"),
+    (["unlearn", "table", "--svm-blamed", "0"], "--svm-blamed must be at least 1"),
 ])
 def test_bad_input_is_one_line_and_exit_2(argv, message, capsys):
     assert run(argv) == 2
@@ -66,7 +71,15 @@ def test_table_text_json_and_plot(tmp_path, capsys):
     assert len(data["cells"]) == 2 * 2 * 2 * 2
     assert set(data["trend"]) >= {"unlearning beats naive", "metric slightly ahead of non-metric",
                                   "gap shrinks as phi shrinks"}
+    assert data["params"] == {"alpha": 0.5, "beta": 0.5, "mu": 2, "threshold": 0.9,
+                              "svm_blamed": 2}
     # same seed, same figures
     assert run(base + ["--json"]) == 0
     again = json.loads(capsys.readouterr().out)
     assert [c["mean"] for c in again["cells"]] == [c["mean"] for c in data["cells"]]
+    # the parameters reach the method: a first sphere of zero and no second one remove nothing
+    assert run(base + ["--json", "--alpha", "0", "--beta", "0"]) == 0
+    none = json.loads(capsys.readouterr().out)
+    assert none["params"]["alpha"] == 0.0
+    assert all(c["Metric removed"] == 0 for c in none["cells"])
+    assert any(c["Metric removed"] > 0 for c in data["cells"])
