@@ -397,7 +397,8 @@ def format_trends(checks: dict[str, Any], paper: dict[str, Any] | None = None) -
                      f"({v['cells nonmetric-naive > 0']}/{v['cells']}), "
                      f"metric-non-metric {v['mean metric-nonmetric']:+.4f} "
                      f"(above in {v['cells metric-nonmetric > 0']}, below in "
-                     f"{v['cells metric-nonmetric < 0']} of {v['cells']})")
+                     f"{v['cells metric-nonmetric < 0']} of {v['cells']}); "
+                     f"gain over naive {v['gain over naive']:+.4f}")
     for key in ("unlearning beats naive", "metric slightly ahead of non-metric",
                 "gap shrinks as phi shrinks"):
         val = checks[key]
