@@ -209,7 +209,8 @@ def metric_noise(X: np.ndarray, y: np.ndarray, Xc: np.ndarray, yc: np.ndarray,
 def label_support(model, x: np.ndarray, label: Any) -> float:
     """How strongly the fitted ``model`` backs ``label`` at ``x``, in [0, 1]: the class
     probability (K-NN vote share, tree leaf fraction) or, for an SVM, the share of its
-    one-vs-one contests involving ``label`` that ``label`` wins."""
+    one-vs-one contests involving ``label`` that ``label`` wins (``decision_function_shape``
+    must then be "ovo", as :func:`make_learner` and :func:`nonmetric_noise` set it)."""
     x = np.asarray(x, dtype=float).reshape(1, -1)
     classes = list(model.classes_)
     if label not in classes:
@@ -217,12 +218,11 @@ def label_support(model, x: np.ndarray, label: Any) -> float:
     k = classes.index(label)
     if _kind(model) != "svm":
         return float(model.predict_proba(x)[0, k])
-    if len(classes) == 1:
-        return 1.0
-    ovo = np.atleast_1d(model.decision_function(x)[0]) if len(classes) > 2 else None
-    if ovo is None:       # binary SVC: positive decision means classes[1]
-        d = float(model.decision_function(x)[0])
-        return float((d > 0) == (k == 1))
+    if len(classes) == 2:       # binary SVC: a positive decision means classes[1]
+        return float((float(model.decision_function(x)[0]) > 0) == (k == 1))
+    if model.decision_function_shape != "ovo":
+        raise ValueError("label_support needs an SVC with decision_function_shape='ovo'")
+    ovo = model.decision_function(x)[0]
     wins, contests, col = 0, 0, 0
     for i in range(len(classes)):
         for j in range(i + 1, len(classes)):

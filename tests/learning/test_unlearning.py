@@ -150,6 +150,8 @@ def test_label_support_svm_contests_agree_with_predict():
     for x in X:
         assert label_support(binary, x, binary.predict([x])[0]) == 1.0
     assert label_support(make_learner("1nn").fit(X, Y), X[0], 7) == 0.0     # unknown label
+    with pytest.raises(ValueError):
+        label_support(SVC().fit(Xi, yi), Xi[0], 0)                       # "ovr" decisions
 
 
 def test_unknown_flavour_and_learner():
