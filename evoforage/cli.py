@@ -333,12 +333,19 @@ def cmd_plot(args) -> int:
 
 
 # ---------------------------------------------------------------------------- parser
+class OneLineParser(argparse.ArgumentParser):
+    """Bad flags are one line on stderr and exit code 2, like every other bad input."""
+
+    def error(self, message: str):
+        self.exit(2, f"error: {self.prog}: {message} (see {self.prog} --help)\n")
+
+
 def build_parser(evolve_problem: str = DEFAULT_PROBLEM) -> argparse.ArgumentParser:
     """The whole parser; ``evolve`` and ``bench`` carry ``evolve_problem``'s own flags."""
     from evoforage.problems import ProblemPlugin, available_problems, get_problem
 
     plugins = available_problems()
-    parser = argparse.ArgumentParser(
+    parser = OneLineParser(
         prog="evoforage", description=__doc__.splitlines()[0],
         epilog="problems: " + "; ".join(f"{n} ({p.summary})" for n, p in plugins.items()))
     sub = parser.add_subparsers(dest="command", required=True)
@@ -404,6 +411,9 @@ def build_parser(evolve_problem: str = DEFAULT_PROBLEM) -> argparse.ArgumentPars
                        help=f"the problem (default {DEFAULT_PROBLEM})")
     if not chosen.add_bench_arguments(bench):
         get_problem(DEFAULT_PROBLEM).add_bench_arguments(bench)
+
+    from evoforage.learning.cli import register as register_unlearn
+    register_unlearn(sub)  # learners shared by problems (unlearning), not a problem
 
     taken = set(sub.choices)
     for name, plugin in plugins.items():

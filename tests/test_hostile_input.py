@@ -145,6 +145,7 @@ def test_bad_flag(case, tmp_path, capsys):
     (tmp_path / "f").write_text("a file, not a directory")
     code, err = run([a.replace("{tmp}", str(tmp_path)) for a in argv], capsys)
     assert code == 2 and fragment in err, err
+    assert len(err.strip().splitlines()) == 1, err
     assert not (tmp_path / "none.db").exists()
 
 

@@ -41,9 +41,10 @@ def register(subparsers: Any) -> argparse.ArgumentParser:
 
     t = sub.add_parser("table", help="the paper's Table 1-3 protocol over repetitions")
     t.add_argument("--datasets", default=",".join(DATASET_KEYS),
-                   help="comma-separated: iris, breast-cancer (stands in for Glass), wine")
+                   help="comma-separated: iris, breast-cancer (stands in for Glass), wine "
+                        "(default: all three)")
     t.add_argument("--learners", default=",".join(LEARNERS),
-                   help=f"comma-separated: {', '.join(LEARNERS)}")
+                   help=f"comma-separated: {', '.join(LEARNERS)} (default: all)")
     t.add_argument("--noise", default=",".join(DEFAULT_NOISE),
                    help="comma-separated label-flip rates, as 1/5 or 0.2 (default %(default)s)")
     t.add_argument("--phi", default=",".join(map(str, DEFAULT_PHI)),

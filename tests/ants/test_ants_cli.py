@@ -3,13 +3,12 @@ the pictures."""
 
 from __future__ import annotations
 
-import argparse
 import json
 
 import numpy as np
 import pytest
 
-from evoforage.problems.ants.cli import register
+from evoforage.cli import main
 from evoforage.problems.ants.config import AntsTask
 from evoforage.problems.ants.render import field_image, plot_delivery, render_png
 from evoforage.problems.ants.simulate import active_ant_steps, bench, simulate
@@ -19,14 +18,15 @@ PNG = b"\x89PNG\r\n\x1a\n"
 
 
 def run_cli(argv):
-    p = argparse.ArgumentParser(prog="evoforage")
-    register(p.add_subparsers(dest="command"))
-    args = p.parse_args(argv)
-    return args.func(args)
+    """The exit code of ``evoforage ARGV`` (argparse's own refusals exit 2 too)."""
+    try:
+        return main(argv)
+    except SystemExit as exc:
+        return exc.code
 
 
 @pytest.mark.parametrize("argv, message", [
-    (["ants"], "choose a subcommand"),
+    (["ants"], "required"),
     (["ants", "simulate", "--steps", "0"], "--steps must be >= 1"),
     (["ants", "simulate", "--steps", "ten"], "--steps must be an integer"),
     (["ants", "simulate", "--seeds", "0"], "--seeds must be >= 1"),
