@@ -46,6 +46,8 @@ CONFIG_CASES = {
                                                           "1000000000000}\n"), "gp.generations"),
     "depth past the limit": (lambda p: p.write_text("morphology: 3U\ngp: {max_depth: 1000}\n"),
                              "gp.max_depth"),
+    "episodes past the limit": (lambda p: p.write_text("morphology: 3U\nteams: {episodes: "
+                                                       "1000000000}\n"), "teams.episodes"),
     "workers past the limit": (lambda p: p.write_text("morphology: 3U\nexecutor: {workers: "
                                                       "100000000}\n"), "executor.workers"),
 }
@@ -207,6 +209,8 @@ DB_CASES = {
     "a bad header": (bytes_at(0, b"garbage-garbage!"), ["report"],
                      "not an evoforage run database"),
     "garbage pages": (bytes_at(4096, os.urandom(4096 * 6)), ["report"], "corrupt"),
+    "a truncated file": (lambda p: p.write_bytes(p.read_bytes()[:20_000]), ["report"],
+                         "corrupt"),
     "a zero-byte file resumed": (lambda p: p.write_bytes(b""), ["evolve", "--resume", "1"],
                                  "the file is empty"),
     "a tree that does not parse (show)": (sql("UPDATE individuals SET tree = 'Bogus(' WHERE run_id = 1"),
@@ -275,6 +279,17 @@ def test_one_damaged_run_does_not_hide_the_others(good_db, tmp_path, capsys):
     assert code == 0 and "run 1: table runs" in captured.err
     assert [r["run_id"] for r in json.loads(captured.out)] == [2]
     assert db.read_bytes() == before
+
+
+def test_a_non_numeric_fitness_is_named_and_the_rest_reported(good_db, tmp_path, capsys):
+    db = tmp_path / "runs.db"
+    shutil.copy(good_db, db)
+    sql("UPDATE generations SET best_individual_fitness = 'lots' WHERE run_id = 2")(db)
+    code = main(["report", "--db", str(db), "--json"])
+    captured = capsys.readouterr()
+    assert code == 0 and "run 2: table generations: best_individual_fitness is not a number" \
+        in captured.err
+    assert [r["run_id"] for r in json.loads(captured.out)] == [1]
 
 
 def test_reports_read_a_database_on_a_read_only_share(good_db, tmp_path, capsys):

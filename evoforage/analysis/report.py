@@ -26,6 +26,13 @@ def report_rows(store: RunStore) -> tuple[list[dict], list[str]]:
         minimise = run["config"].get("direction") == "min"
         pick = min if minimise else max
 
+        bad = {col for g in gens for col in ("best_team_fitness", "best_individual_fitness")
+               if g[col] is not None and not isinstance(g[col], (int, float))}
+        if bad:
+            damaged.append(f"run {run_id}: table generations: {', '.join(sorted(bad))} is not a "
+                           "number")
+            continue
+
         def best(col):
             vals = [g[col] for g in gens if g[col] is not None]
             return pick(vals) if vals else None

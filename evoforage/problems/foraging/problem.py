@@ -39,8 +39,8 @@ class Strict(BaseModel):
 class TeamsConfig(Strict):
     composition: Literal["heterogeneous", "homogeneous"] = "heterogeneous"
     selection: Literal["individual", "team"] = "individual"
-    shuffles: int = Field(3, ge=1)
-    episodes: int = Field(3, ge=1)
+    shuffles: int = Field(3, ge=1, le=1000)
+    episodes: int = Field(3, ge=1, le=1000)
 
 
 class PrimitivesConfig(Strict):
