@@ -8,7 +8,7 @@ import json
 import numpy as np
 import pytest
 
-from evoforage.cli import main
+from tests.cli import run_cli
 from evoforage.problems.ants.config import AntsTask
 from evoforage.problems.ants.render import field_image, plot_delivery, render_png
 from evoforage.problems.ants.simulate import active_ant_steps, bench, simulate
@@ -17,12 +17,6 @@ from evoforage.problems.ants.world import AntWorld
 PNG = b"\x89PNG\r\n\x1a\n"
 
 
-def run_cli(argv):
-    """The exit code of ``evoforage ARGV`` (argparse's own refusals exit 2 too)."""
-    try:
-        return main(argv)
-    except SystemExit as exc:
-        return exc.code
 
 
 @pytest.mark.parametrize("argv, message", [

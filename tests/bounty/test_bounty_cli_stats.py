@@ -8,16 +8,10 @@ import json
 import numpy as np
 import pytest
 
-from evoforage.cli import main
+from tests.cli import run_cli
 from evoforage.problems.bounty import stats
 
 
-def run_cli(argv):
-    """The exit code of ``evoforage ARGV`` (argparse's own refusals exit 2 too)."""
-    try:
-        return main(argv)
-    except SystemExit as exc:
-        return exc.code
 
 
 @pytest.mark.parametrize("argv", [

@@ -1,20 +1,15 @@
-"""``unlearn table`` through a parser of our own that calls ``register``."""
+"""``evoforage unlearn table``."""
 
 from __future__ import annotations
 
-import argparse
 import json
 
 import pytest
 
-from evoforage.learning.cli import register
+from tests.cli import run_cli
 
 
-def run(argv: list[str]) -> int:
-    parser = argparse.ArgumentParser(prog="evoforage")
-    register(parser.add_subparsers(dest="command"))
-    args = parser.parse_args(argv)
-    return args.func(args)
+run = run_cli
 
 
 @pytest.mark.parametrize("argv, message", [
