@@ -6,10 +6,30 @@ arrays with one entry per task, built only from what that agent can know, and th
 commits to the argmax, as the hand-designed methods do. The same compiled tree therefore runs
 vectorised over all tasks of a decision.
 
-Inputs: ``B`` the task's bounty, ``T`` and ``P`` the agent's time and success estimates,
-``PC`` the Complex product of P over the agents committed at the task's last completion, ``R``
-the learned bounty rate, ``D`` the agent's distance to the task, ``N`` how many agents are
-committed to it now, ``AGE`` steps since the task appeared.
+Inputs (one value per available task; everything is the deciding agent's own knowledge):
+
+* ``B`` the task's bounty; ``AGE`` steps since it appeared; ``N`` how many other agents are
+  committed to it now;
+* the agent's learned estimates for the task's class: ``T`` its expected time to complete one,
+  ``P`` its (Simple) success probability, ``PC`` Complex's product of its success probability
+  against each agent committed at the class's last completion (1 if none), ``R`` its learned
+  bounty rate (bounty per step);
+* ``D`` the Manhattan distance from the agent's current home to the task.
+
+Added for worlds whose homes move (the dynamic-tasks experiment rotates them), where what was
+learned for the old home (``T``) goes stale but distances follow the current home:
+
+* ``DPOS`` the distance from the agent's current position to the task (an agent decides when
+  idle, and an idle agent stands at home, so ``DPOS == D`` under this world's rules; both are
+  offered so that the choice stays the tree's if agents ever decide away from home);
+* ``DC`` the distance from the current home to the class's centre (what Greedy divides by:
+  the expected trip, where ``D`` is this instance's);
+* ``GROW`` the bounty gained since the class was last completed (``B`` minus the start value:
+  the bounty resets on completion and does not grow while the class waits to respawn).
+
+``build_pset(inputs="original")`` offers the first eight only (the set of the runs made
+before the others existed: a resumed run breeds as it did); ``inputs="all"`` offers every
+input.  Trees of either set run on every input, so an old tree gives the same scores.
 """
 
 from __future__ import annotations
@@ -18,9 +38,13 @@ import numpy as np
 
 from evoforage.engine.psets import TypedPrimitiveSet
 
-#: GP input name -> the simulator's feature name
+#: GP input name -> the simulator's feature name (:data:`evoforage.problems.bounty.FEATURES`)
 FEATURES = {"B": "bounty", "T": "T", "P": "P", "PC": "Pc", "R": "R", "D": "dist",
-            "N": "committed", "AGE": "age"}
+            "N": "committed", "AGE": "age", "DPOS": "pos_dist", "DC": "centre_dist",
+            "GROW": "growth"}
+#: The inputs of each input set, in argument order
+INPUT_SETS = {"original": ("B", "T", "P", "PC", "R", "D", "N", "AGE"),
+              "all": tuple(FEATURES)}
 
 
 class Score: ...
@@ -38,8 +62,11 @@ def if_then_else(c, a, b):
     return np.where(c, a, b)
 
 
-def build_pset(max_depth: int = 7) -> TypedPrimitiveSet:
-    pset = TypedPrimitiveSet("bounty", [(name, Score) for name in FEATURES], Score)
+def build_pset(max_depth: int = 7, inputs: str = "original") -> TypedPrimitiveSet:
+    """The primitive set with the inputs of ``INPUT_SETS[inputs]`` as its arguments."""
+    if inputs not in INPUT_SETS:
+        raise ValueError(f"unknown input set {inputs!r} (known: {', '.join(INPUT_SETS)})")
+    pset = TypedPrimitiveSet("bounty", [(name, Score) for name in INPUT_SETS[inputs]], Score)
     for func, name in ((np.add, "add"), (np.subtract, "sub"), (np.multiply, "mul"),
                        (protected_div, "div"), (np.minimum, "min"), (np.maximum, "max")):
         pset.add_primitive(func, [Score, Score], Score, name)

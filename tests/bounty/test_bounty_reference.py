@@ -24,7 +24,7 @@ from test_bounty_pinned import TREE, short_experiment  # the same compressed sch
 EXPERIMENTS = ("static", "dynamic-agents", "dynamic-tasks", "unreliable", "traps")
 METHODS = ("random", "simple", "complexp", "simpler", "exclusive", "auction", "greedy",
            "greedy-expected", "complex-abandon", "simple-abandon-remaining", "tree",
-           "scored-eps-gamma", "per-agent-trees")
+           "scored-eps-gamma", "per-agent-trees", "tree-all-inputs")
 
 
 def method(key: str):
@@ -34,6 +34,8 @@ def method(key: str):
         return policy_method(TREE)
     if key == "per-agent-trees":
         return policy_method([TREE, "div(mul(B, P), T)", "sub(0.0, D)", "mul(B, PC)"])
+    if key == "tree-all-inputs":  # the inputs added for moving homes, and N and AGE
+        return policy_method("IF(GT(N, 0.0), sub(GROW, DPOS), sub(div(B, max(DC, 1.0)), AGE))")
     if key == "scored-eps-gamma":
         return scored(complex_score, epsilon=0.1, gamma=0.001)
     return key
@@ -94,7 +96,7 @@ def test_random_small_worlds_equal_reference(world):
     rng = np.random.default_rng(1000 + world)
     cfg = random_world(rng)
     for key in ("simple", "complexp", "simpler", "auction", "greedy", "complex-abandon",
-                "random", "scored-eps-gamma"):
+                "random", "scored-eps-gamma", "tree-all-inputs"):
         spec = method(key)
         assert_same(simulate(cfg, spec, seed=world), simulate_reference(cfg, spec, seed=world))
 

@@ -45,6 +45,7 @@ from .jit import inline, kernel
 from .layout import BIG, E_HOME, E_PROBE, E_REMOVE, E_RETURN
 from .methods import K_SCORED
 from .policies import (
+    agent_position,
     best_switch,
     bounty,
     choose,
@@ -186,29 +187,6 @@ def complete(lp, agents, policy, tasks, params, learning, a, s, pos, rng):
     agents.earned[a] += paid
     lp.completions += 1
 
-
-@inline
-def agent_position(agents, tasks, params, a, s):
-    """Position of agent a at the start of step s (before it acts)."""
-    c = agents.task[a]
-    if c < 0 or agents.lost[a] == 1 or agents.present[a] == 0:
-        return agents.home_x[a], agents.home_y[a]
-    # moves made on steps dec+1 .. s-1 that are multiples of the period
-    period = agents.period[a]
-    if tasks.trapped[c] == a:
-        period = max(period, params.trap_period)
-    hx = agents.depart_x[a]
-    hy = agents.depart_y[a]
-    dec = agents.decided[a]
-    m = 0
-    if s - 1 >= dec + 1:
-        m = (s - 1) // period - dec // period
-    dx = tasks.x[c] - hx
-    dy = tasks.y[c] - hy
-    if m <= abs(dx):
-        return hx + (m if dx >= 0 else -m), hy
-    m2 = min(m - abs(dx), abs(dy))
-    return tasks.x[c], hy + (m2 if dy >= 0 else -m2)
 
 
 @inline

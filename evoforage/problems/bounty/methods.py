@@ -87,11 +87,13 @@ FEATURES = (
     "P",  # agent's Simple success probability
     "Pc",  # agent's Complex product over last completers (1 if none)
     "R",  # agent's learned bounty rate for the class
-    "dist",  # Manhattan distance from the agent (at home) to the task
+    "dist",  # Manhattan distance from the agent's current home to the task
     "committed",  # number of (other) agents committed to the task
     "age",  # steps since the task appeared
     "task",  # class index (bookkeeping, not meant as a GP terminal)
-    "centre_dist",  # Manhattan distance from home to the class centre
+    "centre_dist",  # Manhattan distance from the current home to the class centre
+    "pos_dist",  # Manhattan distance from the agent's current position to the task
+    "growth",  # bounty gained since the class's last completion (B - bounty_start)
 )
 
 #: ``score(features) -> scores``: ``features`` maps each name of

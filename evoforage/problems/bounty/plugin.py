@@ -27,6 +27,9 @@ class BountyPlugin(ProblemPlugin):
                             help="worlds per experiment (default: the preset's)")
         parser.add_argument("--policies", choices=["shared", "per-agent"],
                             help="one policy for all agents (default) or one per agent")
+        parser.add_argument("--inputs", choices=["original", "all"],
+                            help="the trees' inputs: the original eight (default) or all, "
+                                 "with DPOS, DC, GROW")
 
     def labels(self, exp: BountyExperiment) -> dict[str, str]:
         return {"experiments": ",".join(exp.experiments), "policies": exp.policies}

@@ -274,16 +274,46 @@ def best_switch(agents, policy, tasks, params, learning, a, c, s):
             bc = k
     return bc
 
+@inline
+def agent_position(agents, tasks, params, a, s):
+    """Position of agent a at the start of step s (before it acts)."""
+    c = agents.task[a]
+    if c < 0 or agents.lost[a] == 1 or agents.present[a] == 0:
+        return agents.home_x[a], agents.home_y[a]
+    # moves made on steps dec+1 .. s-1 that are multiples of the period
+    period = agents.period[a]
+    if tasks.trapped[c] == a:
+        period = max(period, params.trap_period)
+    hx = agents.depart_x[a]
+    hy = agents.depart_y[a]
+    dec = agents.decided[a]
+    m = 0
+    if s - 1 >= dec + 1:
+        m = (s - 1) // period - dec // period
+    dx = tasks.x[c] - hx
+    dy = tasks.y[c] - hy
+    if m <= abs(dx):
+        return hx + (m if dx >= 0 else -m), hy
+    m2 = min(m - abs(dx), abs(dy))
+    return tasks.x[c], hy + (m2 if dy >= 0 else -m2)
+
+
 
 @inline
 def fill_features(agents, policy, tasks, params, learning, scratch, a, s):
     """The features (rows of :data:`.methods.FEATURES`) of the tasks available to agent a,
-    in class order, into ``scratch.features[:, :n]``; returns n."""
+    in class order, into ``scratch.features[:, :n]``; returns n.
+
+    Distances are from the agent's current home (``dist``, ``centre_dist``: homes move in the
+    dynamic-tasks experiment, and these follow) and from where it stands (``pos_dist``; an
+    agent decides when idle, and an idle agent is at home, so the two agree under the rules
+    of this world; they would part if agents decided away from home)."""
     feat = scratch.features
     cand = scratch.candidates
     C = tasks.present.shape[0]
     hx = agents.home_x[a]
     hy = agents.home_y[a]
+    px, py = agent_position(agents, tasks, params, a, s)
     n = 0
     for c in range(C):
         if not available(policy, tasks, a, c):
@@ -302,5 +332,7 @@ def fill_features(agents, policy, tasks, params, learning, scratch, a, s):
         feat[7, n] = s - tasks.appeared[c]
         feat[8, n] = c
         feat[9, n] = abs(tasks.centre_x[c] - hx) + abs(tasks.centre_y[c] - hy)
+        feat[10, n] = abs(tasks.x[c] - px) + abs(tasks.y[c] - py)
+        feat[11, n] = feat[0, n] - params.bounty_start
         n += 1
     return n

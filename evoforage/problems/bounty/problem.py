@@ -36,6 +36,10 @@ class BountyExperiment(ExperimentBase):
     steps: int = Field(20_000, ge=10, le=10_000_000)
     seeds: int = Field(2, ge=1, le=10_000)
     policies: Literal["shared", "per-agent"] = "shared"
+    #: the inputs offered to the trees (``primitives.bounty.INPUT_SETS``): "original" is the set
+    #: of the runs made before the home-independent inputs existed (stored configs without
+    #: this field resume as they ran); "all" adds DPOS, DC and GROW
+    inputs: Literal["original", "all"] = "original"
 
     @field_validator("experiments", mode="before")
     @classmethod
@@ -60,7 +64,7 @@ class BountyProblem:
         from evoforage.problems.bounty.experiments import make_experiment
 
         self.experiment = experiment
-        pset = build_pset(experiment.gp.max_depth)
+        pset = build_pset(experiment.gp.max_depth, experiment.inputs)
         # per-agent: one tree per agent slot (agent a uses tree a), tree by tree in breeding
         agents = max(len(make_experiment(name, steps=10).homes) for name in experiment.experiments)
         self.psets = [pset] * (agents if experiment.policies == "per-agent" else 1)
@@ -114,10 +118,11 @@ def policy_method(trees: str | list[str], max_depth: int = 7, name: str = "evolv
     all agents, or a list with one per agent (agent a uses ``trees[a % len(trees)]``)."""
     from evoforage.problems.bounty.methods import scored
 
-    pset = _PSETS.get(max_depth) or _PSETS.setdefault(max_depth, build_pset(max_depth))
+    # every input: a tree of either input set parses and reads the same features
+    pset = _PSETS.get(max_depth) or _PSETS.setdefault(max_depth, build_pset(max_depth, "all"))
     texts = [trees] if isinstance(trees, str) else list(trees)
     functions = [compile_tree(parse_tree(t, pset), pset) for t in texts]
-    names = list(FEATURES.values())
+    names = [FEATURES[name] for name in pset.input_names]
 
     def score(features):
         if len(functions) == 1 or not len(features["agent"]):

@@ -305,6 +305,7 @@ class ReferenceWorld:
     def _features(self, a: int, s: int) -> tuple[list[int], dict[str, np.ndarray]]:
         agent = self.agents[a]
         hx, hy = agent.home
+        px, py = agent.pos  # where it stands (the cell it walks from)
         cands = [c for c in range(len(self.tasks)) if self.available(a, c)]
         rows = []
         for c in cands:
@@ -312,7 +313,9 @@ class ReferenceWorld:
             rows.append((self.bounty(c, s), self.T[a, c], self.P[a, c], self.complex_p(a, c),
                          self.R[a, c], abs(task.loc[0] - hx) + abs(task.loc[1] - hy),
                          len(task.committed - {a}), s - task.appeared, c,
-                         abs(task.centre[0] - hx) + abs(task.centre[1] - hy)))
+                         abs(task.centre[0] - hx) + abs(task.centre[1] - hy),
+                         abs(task.loc[0] - px) + abs(task.loc[1] - py),
+                         self.bounty(c, s) - self.cfg.bounty_start))
         cols = np.array(rows, dtype=np.float64).reshape(len(cands), len(FEATURES))
         feats = {name: cols[:, k].copy() for k, name in enumerate(FEATURES)}
         feats["agent"] = np.full(len(cands), a, dtype=np.float64)
