@@ -30,12 +30,16 @@ class BountyPlugin(ProblemPlugin):
         parser.add_argument("--inputs", choices=["original", "all"],
                             help="the trees' inputs: the original eight (default) or all, "
                                  "with DPOS, DC, GROW")
+        parser.add_argument("--normalise", choices=["none", "simple"],
+                            help="fitness: raw total bounty (default) or over Simple's on the "
+                                 "same world")
 
     def labels(self, exp: BountyExperiment) -> dict[str, str]:
         return {"experiments": ",".join(exp.experiments), "policies": exp.policies}
 
     def title(self, exp: BountyExperiment) -> str:
-        return (f"bounty policy for {', '.join(exp.experiments)} (lower total bounty is "
+        measure = "total bounty over Simple's" if exp.normalise == "simple" else "total bounty"
+        return (f"bounty policy for {', '.join(exp.experiments)} (lower {measure} is "
                 f"better), {exp.policies} policies, seed {exp.seed}")
 
     def make_problem(self, exp: BountyExperiment) -> BountyProblem:
@@ -57,10 +61,11 @@ class BountyPlugin(ProblemPlugin):
         trees = json.loads(tree) if tree.startswith("[") else tree
         result = evaluate_policy({"trees": trees, "experiment": best["metrics"]["experiment"],
                                   "steps": best["metrics"]["steps"], "seed": best["seed"],
-                                  "max_depth": exp.gp.max_depth})
+                                  "max_depth": exp.gp.max_depth, "normalise": exp.normalise})
         return {"run_id": run_id, "seed": best["seed"], "experiment":
                 best["metrics"]["experiment"], "recorded_fitness": best["fitness"],
-                "replayed_fitness": result["mean_total_bounty"], "earned": result["earned"],
+                "replayed_fitness": result["fitness"], "total_bounty":
+                result["mean_total_bounty"], "earned": result["earned"],
                 "completions": result["completions"]}
 
     def register_commands(self, subparsers) -> None:

@@ -3,8 +3,17 @@
 One tree scores every available task for the deciding agent (``primitives/bounty.py``); all
 agents share it and commit to the argmax, learning T, P and R as Simple / Complex do. Fitness
 is the mean total outstanding bounty over the horizon (lower is better), averaged over seeds
-and the chosen experiments. In the run store an evaluation's fitness is that total bounty and
-its individual fitness each agent's collected bounty; bounty has no team fitness.
+and the chosen experiments. With ``normalise: simple`` each evaluation's total bounty is
+divided by Simple's on the same world (experiment, horizon and seed), so that every experiment
+weighs alike in the mean (unreliable and dynamic agents run at about twice the total bounty of
+static) and 1.0 means "as good as Simple"; Simple's figure is computed once per world in each
+worker process, not once per individual. In the run store an evaluation's fitness is that
+(possibly normalised) total bounty, the raw figure is in its metrics, and its individual
+fitness is each agent's collected bounty; bounty has no team fitness.
+
+Training worlds are never the worlds of the tables: ``bounty table --seed S --seeds K`` uses
+seeds ``S .. S+K-1`` (0..24 by default), and every training world's seed is at least
+:data:`HELD_OUT_SEEDS` (see :func:`training_world_seed`).
 """
 
 from __future__ import annotations
@@ -21,6 +30,10 @@ from evoforage.engine.rng import evaluation_seed
 from evoforage.engine.trees import compile_tree, parse_tree
 from evoforage.problems import ExperimentBase
 from primitives.bounty import FEATURES, build_pset
+
+#: Seeds below this are the tables' (``bounty table --seed 0 --seeds 25``: 0..24); training
+#: worlds never use them.
+HELD_OUT_SEEDS = 1 << 20
 
 PRESETS = {
     "smoke": {"gp": {"population": 12, "generations": 2}, "steps": 2000, "seeds": 1},
@@ -40,6 +53,9 @@ class BountyExperiment(ExperimentBase):
     #: of the runs made before the home-independent inputs existed (stored configs without
     #: this field resume as they ran); "all" adds DPOS, DC and GROW
     inputs: Literal["original", "all"] = "original"
+    #: "none": fitness is the raw total bounty (the runs made before this field existed);
+    #: "simple": each evaluation's total bounty divided by Simple's on the same world
+    normalise: Literal["none", "simple"] = "none"
 
     @field_validator("experiments", mode="before")
     @classmethod
@@ -80,15 +96,16 @@ class BountyProblem:
             for name in exp.experiments:
                 for s in range(exp.seeds):
                     # every individual of a generation meets the same worlds: a fair comparison
-                    world_seed = evaluation_seed(exp.seed, generation, 1_000_000 + s)
+                    world_seed = training_world_seed(exp.seed, generation, s)
                     tasks.append({"trees": ind.to_strings(), "experiment": name,
                                   "steps": exp.steps, "seed": world_seed, "members": [i],
-                                  "max_depth": exp.gp.max_depth})
+                                  "max_depth": exp.gp.max_depth, "normalise": exp.normalise})
         return tasks
 
     def assign(self, population, tasks, outcomes) -> GenerationRecords:
-        """An individual's fitness is its mean total bounty over its evaluations; each
-        evaluation records each agent's collected bounty as its individual credit."""
+        """An individual's fitness is the mean over its evaluations of their fitness (total
+        bounty, or total bounty over Simple's); each evaluation records each agent's collected
+        bounty as its individual credit."""
         scores: list[list[float]] = [[] for _ in population]
         rows = []
         for k, (task, out) in enumerate(zip(tasks, outcomes)):
@@ -98,12 +115,16 @@ class BountyProblem:
                                                      out.attempts))
                 continue
             res = out.value
-            scores[i].append(res["mean_total_bounty"])
+            fitness = res.get("fitness", res["mean_total_bounty"])
+            scores[i].append(fitness)
+            metrics = {"experiment": task["experiment"], "completions": res["completions"],
+                       "steps": task["steps"]}
+            if "simple_total_bounty" in res:
+                metrics.update(total_bounty=res["mean_total_bounty"],
+                               simple_total_bounty=res["simple_total_bounty"])
             rows.append(EvaluationRecord(
-                k, task["seed"], tuple(task["members"]), fitness=res["mean_total_bounty"],
-                individual_fitness=tuple(res["earned"]),
-                metrics={"experiment": task["experiment"], "completions": res["completions"],
-                         "steps": task["steps"]}, attempts=out.attempts,
+                k, task["seed"], tuple(task["members"]), fitness=fitness,
+                individual_fitness=tuple(res["earned"]), metrics=metrics, attempts=out.attempts,
                 error=out.error))
         for ind, values in zip(population, scores):
             ind.fitness = float(np.mean(values)) if values else math.nan
@@ -161,14 +182,52 @@ def run_method(spec: str):
     return policy_method(trees, max_depth, name=f"run:{run_id}")
 
 
+def training_world_seed(run_seed: int, generation: int, world: int) -> int:
+    """The seed of training world ``world`` of a generation (every individual meets it).
+
+    It is :func:`~evoforage.engine.rng.evaluation_seed` of (run seed, generation,
+    1 000 000 + world), a 63-bit hash, moved up by :data:`HELD_OUT_SEEDS` in the (about one in
+    10^13) case that it falls below it: so no training world is ever one of the tables'."""
+    seed = evaluation_seed(run_seed, generation, 1_000_000 + world)
+    return seed if seed >= HELD_OUT_SEEDS else seed + HELD_OUT_SEEDS
+
+
+#: Simple's mean total bounty per world (experiment, steps, seed), in this process
+_SIMPLE_TOTALS: dict[tuple[str, int, int], float] = {}
+
+
+def simple_total_bounty(experiment: str, steps: int, seed: int) -> float:
+    """Simple's mean total bounty on a world, computed once per process."""
+    key = (experiment, int(steps), int(seed))
+    if key not in _SIMPLE_TOTALS:
+        from evoforage.problems.bounty.experiments import make_experiment
+        from evoforage.problems.bounty.simulator import simulate
+
+        cfg = make_experiment(experiment, steps=steps)
+        _SIMPLE_TOTALS[key] = simulate(cfg, "simple", seed=seed).mean_total_bounty
+    return _SIMPLE_TOTALS[key]
+
+
 def evaluate_policy(task: dict) -> dict:
-    """One seed of one experiment with the evolved policy; plain data in and out."""
+    """One seed of one experiment with the evolved policy; plain data in and out.
+
+    ``fitness`` is the mean total bounty, divided by Simple's on the same world when
+    ``task["normalise"] == "simple"`` (then ``simple_total_bounty`` is given too)."""
     from evoforage.problems.bounty.experiments import make_experiment
     from evoforage.problems.bounty.simulator import simulate
 
     cfg = make_experiment(task["experiment"], steps=task["steps"])
     result = simulate(cfg, policy_method(task["trees"], task["max_depth"]), seed=task["seed"],
                       experiment=task["experiment"])
-    return {"mean_total_bounty": result.mean_total_bounty,
-            "last10_total_bounty": result.last10_total_bounty,
-            "earned": [float(x) for x in result.earned], "completions": int(result.completions)}
+    out = {"mean_total_bounty": result.mean_total_bounty,
+           "last10_total_bounty": result.last10_total_bounty,
+           "earned": [float(x) for x in result.earned], "completions": int(result.completions),
+           "fitness": result.mean_total_bounty}
+    normalise = task.get("normalise", "none")
+    if normalise == "simple":
+        simple = simple_total_bounty(task["experiment"], task["steps"], task["seed"])
+        out["simple_total_bounty"] = simple
+        out["fitness"] = result.mean_total_bounty / simple
+    elif normalise != "none":
+        raise ValueError(f"unknown normalisation {normalise!r}")
+    return out
