@@ -109,3 +109,41 @@ def test_normalised_evolution_records_raw_and_relative_figures(tmp_path, capsys)
     assert main(["replay", str(run_id), "--db", str(db), "--json"]) == 0
     again = json.loads(capsys.readouterr().out)
     assert again["replayed_fitness"] == again["recorded_fitness"] < 3.0
+
+
+def test_general_preset_trains_on_the_four_experiments_normalised():
+    exp = BountyPlugin().resolve(None, {"preset": "general"})
+    assert exp.experiments == ("static", "dynamic-agents", "dynamic-tasks", "unreliable")
+    assert exp.normalise == "simple" and exp.inputs == "all"
+    assert (exp.gp.population, exp.gp.generations, exp.steps, exp.seeds) == (40, 20, 100_000, 2)
+    # the flags still override it
+    exp = BountyPlugin().resolve(None, {"preset": "general", "experiments": "static",
+                                        "normalise": "none"})
+    assert exp.experiments == ("static",) and exp.normalise == "none"
+
+
+def test_projection_counts_every_evaluation_and_baseline():
+    from evoforage.problems.bounty.cost import OVERHEAD, project
+
+    exp = BountyPlugin().resolve(None, {"preset": "general"})
+    cost = project(exp, 0.43, 2.0, 0.008, workers=2)
+    assert cost.evaluations == 40 * 20 * 4 * 2
+    assert cost.baselines == 20 * 4 * 2 * 2  # each world of a generation, in each worker
+    cpu = 6400 * 0.43 + 320 * 0.008
+    assert cost.minutes() == pytest.approx(cpu / 2 * (1 + OVERHEAD) / 60)
+    assert cost.minutes() <= 60  # the preset's sizing, with the figure measured for it
+    raw = project(exp.model_copy(update={"normalise": "none"}), 0.43, 2.0, 0.008)
+    assert raw.baselines == 0
+
+
+def test_cost_command_measures_and_projects(capsys):
+    import json
+
+    from evoforage.cli import main
+
+    assert main(["bounty", "cost", "--preset", "smoke", "--trees", "1", "--json"]) == 0
+    out = json.loads(capsys.readouterr().out)
+    assert out["evaluations"] == 12 * 2 * 1 * 1 and out["cpu_s_per_evaluation"] > 0
+    assert out["projected_minutes"] > 0
+    assert main(["bounty", "cost", "--preset", "nope"]) == 2
+    assert "nope" in capsys.readouterr().err

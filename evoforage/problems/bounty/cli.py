@@ -1,14 +1,12 @@
-"""``evoforage bounty run`` and ``evoforage bounty table`` (``bounty evolve`` is the generic
-``evolve``, through the bounty plugin).
+"""``evoforage bounty run``, ``table`` and ``cost`` (``bounty evolve`` is the generic ``evolve``,
+through the bounty plugin).
 
 Each handler is ``(args) -> int``; bad input prints one line on stderr and
 returns 2.  Heavy imports (numba, scipy, matplotlib) happen inside the
 handlers, so registering costs nothing.
 
 Evolved policies: a method named ``run:RUN_ID`` is looked up through
-:data:`evoforage.problems.bounty.methods.METHOD_RESOLVERS` (``"run"`` key,
-not registered yet); until a resolver is registered such names are
-rejected like any unknown method.
+:data:`evoforage.problems.bounty.methods.METHOD_RESOLVERS` (``"run"`` key).
 """
 
 from __future__ import annotations
@@ -79,6 +77,17 @@ def register(sub: Any) -> None:
     t.add_argument("--db", default=None, help="run database for run:RUN_ID methods "
                                                "(default runs/evoforage.db)")
     t.set_defaults(func=cmd_table)
+
+    c = sub.add_parser("cost", help="measure a few evaluations and project a bounty evolve "
+                                    "run's wall time")
+    c.add_argument("--preset", default="general", help="the evolve preset (default general)")
+    c.add_argument("--config", default=None, metavar="EXPERIMENT.yaml",
+                   help="an evolve experiment file on top of the preset")
+    c.add_argument("--trees", default=4, help="random trees of each kind measured per "
+                                             "experiment (default 4)")
+    c.add_argument("--workers", default=2, help="workers of the projected run (default 2)")
+    c.add_argument("--json", action="store_true", help="print one JSON object")
+    c.set_defaults(func=cmd_cost)
 
 
 
@@ -217,4 +226,40 @@ def cmd_table(args: argparse.Namespace) -> int:
     return 0
 
 
-__all__ = ["cmd_run", "cmd_table", "register"]
+def cmd_cost(args: argparse.Namespace) -> int:
+    """``evoforage bounty cost``: the projected wall time of a ``bounty evolve`` run."""
+    from evoforage.errors import ConfigError
+
+    from .cost import OVERHEAD, measure, project
+    from .plugin import BountyPlugin
+
+    try:
+        trees = _int_option(args.trees, "--trees")
+        workers = _int_option(args.workers, "--workers")
+        if trees <= 0 or workers <= 0:
+            raise _BadInput("--trees and --workers must be positive")
+        exp = BountyPlugin().resolve(args.config, {"preset": args.preset})
+    except _BadInput as exc:
+        return _fail(str(exc))
+    except ConfigError as exc:
+        return _fail(str(exc))
+    cost = project(exp, *measure(exp, trees), workers=workers)
+    out = {"preset": args.preset, "experiments": list(exp.experiments), "steps": exp.steps,
+           "seeds": exp.seeds, "population": exp.gp.population,
+           "generations": exp.gp.generations, **cost.to_dict()}
+    if args.json:
+        print(json.dumps(out))
+    else:
+        print(f"bounty evolve --preset {args.preset}: {exp.gp.population} x "
+              f"{exp.gp.generations} generations x {len(exp.experiments)} experiments x "
+              f"{exp.seeds} seeds = {cost.evaluations} evaluations of {exp.steps} steps")
+        print(f"  CPU per evaluation: {cost.per_evaluation:.3f} s (generation 0's trees), "
+              f"{cost.per_evaluation_largest:.3f} s (full trees of depth {exp.gp.max_depth}); "
+              f"Simple baseline {cost.per_baseline:.3f} s x {cost.baselines}")
+        print(f"  projected on {workers} workers (+{100 * OVERHEAD:.0f} % overhead): "
+              f"{cost.minutes():.1f} min; {cost.minutes(cost.per_evaluation_largest):.1f} min "
+              f"if every tree were full")
+    return 0
+
+
+__all__ = ["cmd_cost", "cmd_run", "cmd_table", "register"]

@@ -39,6 +39,15 @@ PRESETS = {
     "smoke": {"gp": {"population": 12, "generations": 2}, "steps": 2000, "seeds": 1},
     "quick": {"gp": {"population": 40, "generations": 10}, "steps": 20_000, "seeds": 2},
     "paper": {"gp": {"population": 200, "generations": 30}, "steps": 200_000, "seeds": 3},
+    # one policy for the four experiments of the tables, each weighed by Simple's figure on
+    # the same world; 100 000 steps show every schedule (rotations at 25k, 50k, 75k; agent 0
+    # out from 30k, 60k, 90k, agent 1 from 60k: both out over 60k-80k, as at the tables' end).
+    # 40 x 20 x 4 x 2 = 6400 evaluations; measured (`bounty cost --preset general`) at about
+    # 0.43 CPU s each for generation 0's trees, 2.0 s for full trees of depth 7: about 26 min on
+    # 2 workers, 53 min if the population's trees come to cost twice generation 0's.
+    "general": {"gp": {"population": 40, "generations": 20}, "steps": 100_000, "seeds": 2,
+                "experiments": ["static", "dynamic-agents", "dynamic-tasks", "unreliable"],
+                "normalise": "simple", "inputs": "all"},
 }
 
 
