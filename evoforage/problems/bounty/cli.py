@@ -1,4 +1,4 @@
-"""``evoforage bounty run``, ``table`` and ``cost`` (``bounty evolve`` is the generic ``evolve``,
+"""``evoforage bounty run``, ``table``, ``export`` and ``cost`` (``bounty evolve`` is the generic ``evolve``,
 through the bounty plugin).
 
 Each handler is ``(args) -> int``; bad input prints one line on stderr and
@@ -39,12 +39,14 @@ def _int_option(value: Any, flag: str) -> int:
 
 
 def register(sub: Any) -> None:
-    """Add ``run`` and ``table`` under ``evoforage bounty`` (``evolve`` is generic)."""
+    """Add ``run``, ``table``, ``export`` and ``cost`` under ``evoforage bounty`` (``evolve``
+    is generic)."""
     r = sub.add_parser("run", help="run one method in one experiment over seeds")
     r.add_argument("--method", default=None,
                    help="required: random, simple, complex, simpler, complexr, simplep, complexp, exclusive, "
                         "auction, greedy, greedy-expected, simple-abandon, complex-abandon, "
-                        "<method>-abandon-remaining (case-insensitive)")
+                        "<method>-abandon-remaining (case-insensitive), run:RUN_ID[@DB], "
+                        "file:POLICY.yaml")
     r.add_argument("--experiment", default="static",
                    help="static, dynamic-agents, dynamic-tasks, unreliable, traps "
                         "(default static)")
@@ -77,6 +79,14 @@ def register(sub: Any) -> None:
     t.add_argument("--db", default=None, help="run database for run:RUN_ID methods "
                                                "(default runs/evoforage.db)")
     t.set_defaults(func=cmd_table)
+
+    x = sub.add_parser("export", help="write a run's best policy to a file (file:PATH loads it)")
+    x.add_argument("run_id", help="the bounty evolution run")
+    x.add_argument("-o", "--output", required=True, metavar="POLICY.yaml",
+                   help="the file to write (JSON if it ends in .json, YAML otherwise)")
+    x.add_argument("--db", default=None, help="run database (default runs/evoforage.db)")
+    x.add_argument("--json", action="store_true", help="print one JSON object")
+    x.set_defaults(func=cmd_export)
 
     c = sub.add_parser("cost", help="measure a few evaluations and project a bounty evolve "
                                     "run's wall time")
@@ -226,6 +236,37 @@ def cmd_table(args: argparse.Namespace) -> int:
     return 0
 
 
+def cmd_export(args: argparse.Namespace) -> int:
+    """``evoforage bounty export``: a run's best policy as a policy file."""
+    from .methods import UnknownMethod
+    from .policyfile import policy_of_run, write_policy
+
+    _use_db(args)
+    try:
+        run_id = _int_option(args.run_id, "RUN_ID")
+        policy = policy_of_run(str(run_id))
+    except (_BadInput, UnknownMethod) as exc:
+        return _fail(str(exc))
+    try:
+        write_policy(policy, args.output)
+    except OSError as exc:
+        return _fail(f"cannot write {args.output!r}: {exc.strerror or exc}")
+    out = {"run_id": run_id, "output": args.output, "name": policy.name,
+           "trees": policy.trees, "formula": policy.formula,
+           "fitness": policy.provenance["fitness"]}
+    if args.json:
+        print(json.dumps(out))
+    else:
+        print(f"run {run_id}: best policy (fitness {policy.provenance['fitness']:.6g}, "
+              f"generation {policy.provenance['generation']}) written to {args.output}; "
+              f"load it with --method file:{args.output}")
+        for k, tree in enumerate(policy.trees):
+            print(f"  tree {k}: {tree}")
+            if k < len(policy.formula):
+                print(f"  formula: {policy.formula[k]}")
+    return 0
+
+
 def cmd_cost(args: argparse.Namespace) -> int:
     """``evoforage bounty cost``: the projected wall time of a ``bounty evolve`` run."""
     from evoforage.errors import ConfigError
@@ -262,4 +303,4 @@ def cmd_cost(args: argparse.Namespace) -> int:
     return 0
 
 
-__all__ = ["cmd_cost", "cmd_run", "cmd_table", "register"]
+__all__ = ["cmd_cost", "cmd_export", "cmd_run", "cmd_table", "register"]

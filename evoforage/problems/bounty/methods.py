@@ -189,10 +189,12 @@ ALL_METHODS = TABLE_METHODS + ("greedy-expected", "simple-abandon", "complex-aba
 #: Resolvers of methods named ``prefix:rest``, by prefix: ``fn(rest) -> MethodSpec``
 #: (typically :func:`scored` around an evolved tree), or the import path
 #: ``"package.module:function"`` of such a function, imported on first use.  ``run:RUN_ID``
-#: is the best policy of a bounty evolution run; it is named by path because the GP side
-#: builds on this module, which must not import it back.
+#: is the best policy of a bounty evolution run, ``file:PATH`` a policy file (``bounty
+#: export`` writes one); they are named by path because the GP side builds on this module,
+#: which must not import it back.
 METHOD_RESOLVERS: dict[str, "Callable[[str], MethodSpec] | str"] = {
     "run": "evoforage.problems.bounty.problem:run_method",
+    "file": "evoforage.problems.bounty.policyfile:file_method",
 }
 
 

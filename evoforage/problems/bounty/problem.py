@@ -165,10 +165,13 @@ def policy_method(trees: str | list[str], max_depth: int = 7, name: str = "evolv
     return scored(score, name=name)
 
 
-def run_method(spec: str):
-    """``RUN_ID`` or ``RUN_ID@DB``: the best evolved policy of a bounty run, as a method.
+def best_of_run(spec: str) -> dict:
+    """``RUN_ID`` or ``RUN_ID@DB``: the best individual of a bounty evolution run, as plain
+    data: ``run_id``, ``db``, ``trees`` (a string, or a list of one per agent), ``max_depth``,
+    ``fitness``, ``generation``, ``index``, ``seed`` and the run's stored ``config``.
 
-    The database defaults to ``$EVOFORAGE_DB`` or ``runs/evoforage.db``.
+    The database defaults to ``$EVOFORAGE_DB`` or ``runs/evoforage.db``.  Raises
+    :class:`~evoforage.problems.bounty.methods.UnknownMethod` when there is no such policy.
     """
     import os
 
@@ -186,9 +189,19 @@ def run_method(spec: str):
         raise UnknownMethod(f"run:{spec}: {err}") from None
     if run["problem"] != "bounty" or best is None:
         raise UnknownMethod(f"run:{spec}: not a bounty run with an evaluated policy")
-    max_depth = run["config"].get("gp", {}).get("max_depth", 7)
+    config = run["config"]
     trees = json.loads(best["tree"]) if best["tree"].startswith("[") else best["tree"]
-    return policy_method(trees, max_depth, name=f"run:{run_id}")
+    return {"run_id": run_id, "db": db, "trees": trees,
+            "max_depth": config.get("gp", {}).get("max_depth", 7), "fitness": best["fitness"],
+            "generation": best["generation"], "index": best["idx"],
+            "seed": config.get("seed"), "config": config}
+
+
+def run_method(spec: str):
+    """``RUN_ID`` or ``RUN_ID@DB``: the best evolved policy of a bounty run, as a method
+    (see :func:`best_of_run`)."""
+    best = best_of_run(spec)
+    return policy_method(best["trees"], best["max_depth"], name=f"run:{best['run_id']}")
 
 
 def training_world_seed(run_seed: int, generation: int, world: int) -> int:
