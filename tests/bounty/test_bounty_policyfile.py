@@ -40,6 +40,9 @@ def test_export_writes_the_best_individual_with_its_provenance(evolved):
                                  "LIMIT 1").fetchone()
     assert data["kind"] == "bounty-policy" and data["trees"] == [tree]
     assert data["max_depth"] == 7 and data["name"] == f"evolved-run{run_id}"
+    from evoforage.problems.bounty.formula import simplify
+
+    assert data["formula"] == [simplify(tree)]
     prov = data["provenance"]
     assert prov["run_id"] == run_id and prov["fitness"] == fitness and prov["seed"] == 1
     assert prov["config"]["normalise"] == "simple" and prov["config"]["inputs"] == "all"

@@ -89,6 +89,7 @@ def file_method(path: str):
 
 def policy_of_run(spec: str) -> PolicyFile:
     """The best individual of run ``RUN_ID`` (or ``RUN_ID@DB``) as a policy file's content."""
+    from evoforage.problems.bounty.formula import simplify
     from evoforage.problems.bounty.problem import best_of_run
 
     best = best_of_run(spec)
@@ -96,7 +97,8 @@ def policy_of_run(spec: str) -> PolicyFile:
     provenance = {k: best[k] for k in ("run_id", "db", "generation", "index", "fitness",
                                        "seed", "config")}
     return PolicyFile(name=f"evolved-run{best['run_id']}", trees=trees,
-                      max_depth=best["max_depth"], provenance=provenance)
+                      max_depth=best["max_depth"], formula=[simplify(t) for t in trees],
+                      provenance=provenance)
 
 
 def write_policy(policy: PolicyFile, path: str | Path) -> None:
