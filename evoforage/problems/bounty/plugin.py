@@ -20,7 +20,7 @@ class BountyPlugin(ProblemPlugin):
     def add_arguments(self, parser) -> None:
         parser.add_argument("--experiments", help="comma-separated: static, dynamic-agents, "
                                                   "dynamic-tasks, unreliable, traps "
-                                                  "(default static)")
+                                                  "(default: the preset's, else static)")
         parser.add_argument("--steps", type=positive_int,
                             help="horizon of each evaluation (default: the preset's)")
         parser.add_argument("--seeds", type=positive_int,

@@ -42,9 +42,10 @@ PRESETS = {
     # one policy for the four experiments of the tables, each weighed by Simple's figure on
     # the same world; 100 000 steps show every schedule (rotations at 25k, 50k, 75k; agent 0
     # out from 30k, 60k, 90k, agent 1 from 60k: both out over 60k-80k, as at the tables' end).
-    # 40 x 20 x 4 x 2 = 6400 evaluations; measured (`bounty cost --preset general`) at about
-    # 0.43 CPU s each for generation 0's trees, 2.0 s for full trees of depth 7: about 26 min on
-    # 2 workers, 53 min if the population's trees come to cost twice generation 0's.
+    # 40 x 20 x 4 x 2 = 6400 evaluations; measured (`bounty cost --preset general`, three
+    # times) at 0.33-0.43 CPU s each for generation 0's trees, 1.5-2.6 s for full trees of
+    # depth 7: 21-26 min on 2 workers, 53 min if the population's trees come to cost twice
+    # generation 0's.
     "general": {"gp": {"population": 40, "generations": 20}, "steps": 100_000, "seeds": 2,
                 "experiments": ["static", "dynamic-agents", "dynamic-tasks", "unreliable"],
                 "normalise": "simple", "inputs": "all"},
