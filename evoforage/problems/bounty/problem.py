@@ -5,9 +5,9 @@ agents share it and commit to the argmax, learning T, P and R as Simple / Comple
 is the mean total outstanding bounty over the horizon (lower is better), averaged over seeds
 and the chosen experiments. With ``normalise: simple`` each evaluation's total bounty is
 divided by Simple's on the same world (experiment, horizon and seed), so that every experiment
-weighs alike in the mean (unreliable and dynamic agents run at about twice the total bounty of
-static) and 1.0 means "as good as Simple"; Simple's figure is computed once per world in each
-worker process, not once per individual. In the run store an evaluation's fitness is that
+weighs alike in the mean whatever its scale (with two agents away, dynamic agents runs at
+about twice static's total bounty) and 1.0 means "as good as Simple"; Simple's figure is
+computed once per world in each worker process, not once per individual. In the run store an evaluation's fitness is that
 (possibly normalised) total bounty, the raw figure is in its metrics, and its individual
 fitness is each agent's collected bounty; bounty has no team fitness.
 
