@@ -270,16 +270,17 @@ def cmd_export(args: argparse.Namespace) -> int:
 def cmd_cost(args: argparse.Namespace) -> int:
     """``evoforage bounty cost``: the projected wall time of a ``bounty evolve`` run."""
     from evoforage.errors import ConfigError
+    from evoforage.problems import get_problem
 
     from .cost import OVERHEAD, measure, project
-    from .plugin import BountyPlugin
 
     try:
         trees = _int_option(args.trees, "--trees")
         workers = _int_option(args.workers, "--workers")
         if trees <= 0 or workers <= 0:
             raise _BadInput("--trees and --workers must be positive")
-        exp = BountyPlugin().resolve(args.config, {"preset": args.preset})
+        # the plugin, as evolve resolves it (presets, then the file)
+        exp = get_problem("bounty").resolve(args.config, {"preset": args.preset})
     except _BadInput as exc:
         return _fail(str(exc))
     except ConfigError as exc:
