@@ -65,7 +65,8 @@ def register(sub: Any) -> None:
     t.add_argument("--experiments", default=",".join(EXPERIMENT_NAMES[:4]),
                    help="comma-separated (default: the paper's four)")
     t.add_argument("--methods", default=None,
-                   help="comma-separated (default: each of the paper's tables' methods)")
+                   help="comma-separated, run:RUN_ID[@DB] and file:POLICY.yaml included "
+                        "(default: each of the paper's tables' methods)")
     t.add_argument("--steps", default=200_000, help="steps per run (default 200000)")
     t.add_argument("--seeds", default=25, help="number of seeds (default 25)")
     t.add_argument("--seed", default=0, help="first seed (default 0)")
