@@ -5,16 +5,38 @@ returns a matplotlib Figure::
 
     fig = fitness_over_generations(open_db("runs/evoforage.db"))
     fig.savefig("fitness.png")
+
+Runs are pooled only within one configuration (see :func:`evoforage.analysis.data.runs`); every
+plot tells configurations apart by colour or panel, names them by what differs between them
+(the labels, and the settings where the labels are the same) and stays a printable size however
+many runs the database holds: at most :data:`MAX_COLOURED` configurations are drawn in colour
+(the best ones, the rest in grey) and at most :data:`MAX_PANELS` get a panel of their own, and
+the title says what was left out.
 """
 
 from __future__ import annotations
+
+import json
+import math
+import textwrap
 
 # no backend is chosen here: in Jupyter the inline backend shows each figure; the CLI picks
 # Agg where it writes a file
 import matplotlib.pyplot as plt
 import numpy as np
+from matplotlib.lines import Line2D
+from matplotlib.ticker import MaxNLocator
 
 from evoforage.analysis import data
+
+MAX_COLOURED = 8
+"""Configurations drawn in their own colour; any further ones are drawn in grey."""
+MAX_PANELS = 12
+"""Configurations given their own panel in `team_vs_individual`."""
+COLOURS = ["#1f77b4", "#d62728", "#2ca02c", "#ff7f0e", "#9467bd", "#8c564b", "#e377c2",
+           "#17becf"]
+OTHER = "#b0b0b0"
+IGNORED_SETTINGS = ("seed", "executor", "preset")  # as in the store's configuration fingerprint
 
 
 def _empty(message: str):
@@ -24,39 +46,230 @@ def _empty(message: str):
     return fig
 
 
-def _band(ax, frame, column, label, colour):
-    """Median and interquartile band across runs of one configuration."""
+# ------------------------------------------------------------------ configurations
+def _flatten(config: dict, prefix: str = "") -> dict:
+    out = {}
+    for k, v in config.items():
+        if not prefix and k in IGNORED_SETTINGS:
+            continue
+        if isinstance(v, dict):
+            out.update(_flatten(v, f"{prefix}{k}."))
+        else:
+            out[f"{prefix}{k}"] = json.dumps(v) if isinstance(v, list) else v
+    return out
+
+
+def _short_value(v) -> str:
+    text = f"{v:g}" if isinstance(v, float) else str(v)
+    return text if len(text) <= 14 else text[:13] + "…"
+
+
+def _stored(conn, run_ids, ignore=()) -> dict[int, tuple[dict, dict]]:
+    """Each run's labels and flattened settings, without the labels in ``ignore`` and the
+    settings named after them."""
+    out = {}
+    for run_id, labels, config in conn.execute("SELECT run_id, labels_json, config_json FROM runs"):
+        if run_id in run_ids:
+            labels = {k: v for k, v in json.loads(labels).items() if k not in ignore}
+            settings = {k: v for k, v in _flatten(json.loads(config)).items()
+                        if not k.startswith(tuple(ignore))}
+            out[run_id] = (labels, settings)
+    return out
+
+
+def describe_configurations(conn, runs, ignore=()) -> tuple[dict[str, str], str, str]:
+    """Short names for the configurations of one problem's runs (a :func:`data.runs` frame,
+    or any frame with ``run_id`` and a ``configuration`` grouping), and what they have in
+    common.
+
+    A name is the labels that vary between the configurations, and, for configurations with
+    the same labels, the settings in which they differ (``robots 20, steps 3000``); the labels
+    every configuration shares go into the returned common part, for a title. Labels in
+    ``ignore`` (and the settings named after them) are left out.
+    """
+    stored = _stored(conn, set(runs.run_id), ignore)
+    first = runs.sort_values("run_id").drop_duplicates("configuration")
+    firsts = {c: stored[r] for c, r in zip(first.configuration, first.run_id) if r in stored}
+    keys = list(dict.fromkeys(k for labels, _ in firsts.values() for k in labels))
+    varying = [k for k in keys if len({str(lab.get(k)) for lab, _ in firsts.values()}) > 1]
+    some = next(iter(firsts.values()))[0]
+    common_labels = [f"{k.replace('_', ' ')} {some.get(k)}" for k in keys if k not in varying]
+    names = {c: " / ".join(str(lab.get(k)) for k in varying) for c, (lab, _) in firsts.items()}
+    by_label: dict[str, list[str]] = {}
+    for c, (lab, _) in firsts.items():
+        by_label.setdefault(json.dumps(lab, sort_keys=True), []).append(c)
+    for same in by_label.values():
+        if len(same) < 2:
+            continue
+        settings = [firsts[c][1] for c in same]
+        all_keys = list(dict.fromkeys(k for s in settings for k in s))
+        differ = [k for k in all_keys if len({str(s.get(k)) for s in settings}) > 1]
+        for c, s in zip(same, settings):
+            diff = ", ".join(f"{k.rsplit('.', 1)[-1]} {_short_value(s.get(k))}"
+                             for k in differ[:3]) + (", …" if len(differ) > 3 else "")
+            names[c] = f"{names[c]} ({diff})" if names[c] else diff
+    for c in names:
+        names[c] = names[c] or ", ".join(common_labels) or str(c)
+    return names, ", ".join(common_labels), " / ".join(k.replace("_", " ") for k in varying)
+
+
+def _without(conn, runs, ignore) -> dict[int, str]:
+    """Each run's configuration with the labels in ``ignore`` taken out (and the settings
+    named after them): e.g. a study's series, its task and team mode, across morphologies."""
+    return {r: json.dumps([lab, settings], sort_keys=True, default=str)
+            for r, (lab, settings) in _stored(conn, set(runs.run_id), ignore).items()}
+
+
+def _direction(conn, run_ids) -> str:
+    for run_id, config in conn.execute("SELECT run_id, config_json FROM runs"):
+        if run_id in run_ids:
+            return json.loads(config).get("direction", "max")
+    return "max"
+
+
+def _final(frame, column: str) -> dict[str, float]:
+    """Per configuration: the median over its runs of ``column`` at each run's last generation."""
+    last = frame.loc[frame.groupby("run_id").generation.idxmax()]
+    return last.groupby("configuration")[column].median().to_dict()
+
+
+def _ranked(frame, column: str, direction: str) -> list[str]:
+    """Configurations, best at the last generation first (ties and NaN in order of run id)."""
+    final = _final(frame, column)
+    order = list(dict.fromkeys(frame.sort_values("run_id").configuration))
+    sign = -1 if direction == "max" else 1
+
+    def key(c):
+        v = final.get(c, math.nan)
+        return (math.isnan(v), sign * v if not math.isnan(v) else 0, order.index(c))
+
+    return sorted(order, key=key)
+
+
+def _better(direction: str) -> str:
+    return "lower is better" if direction == "min" else "higher is better"
+
+
+def _legend_below(fig, handles, title=None):
+    cols = min(len(handles), 3 if max(len(h.get_label()) for h in handles) > 28 else 4)
+    fig.legend(handles=handles, loc="outside lower center", ncols=max(cols, 1), fontsize=8,
+               title=title, title_fontsize=8, frameon=False)
+
+
+def _line(colour, label, **kw):
+    return Line2D([], [], color=colour, label=label, **kw)
+
+
+def _band(ax, frame, column, colour, ls="-", lw=1.6, band=True):
+    """Median across the runs of one configuration, with the interquartile band."""
     g = frame.groupby("generation")[column]
-    med, q1, q3 = g.median(), g.quantile(0.25), g.quantile(0.75)
-    ax.plot(med.index, med.values, color=colour, label=label)
-    if frame.run_id.nunique() > 1:
-        ax.fill_between(med.index, q1.values, q3.values, color=colour, alpha=0.2, lw=0)
+    med = g.median()
+    ax.plot(med.index, med.values, color=colour, ls=ls, lw=lw)
+    if band and frame.run_id.nunique() > 1:
+        ax.fill_between(med.index, g.quantile(0.25).values, g.quantile(0.75).values,
+                        color=colour, alpha=0.18, lw=0)
+
+
+def _generation_axis(ax):
+    ax.set_xlabel("generation")
+    ax.xaxis.set_major_locator(MaxNLocator(integer=True))
+    ax.grid(alpha=0.3, lw=0.5)
+
+
+def _runs_text(frame) -> str:
+    n = frame.run_id.nunique()
+    return f"{n} run{'s' * (n != 1)}"
+
+
+def _problems(frame):
+    return list(dict.fromkeys(frame.sort_values("run_id").problem))
+
+
+# ------------------------------------------------------------------ plots
+def _title(problem, common, ranked, shown, frame, what_coloured) -> str:
+    """What a panel row shows: the problem, what its configurations share, how many there are
+    and which of them are drawn in colour."""
+    text = f"{problem}: {common}" if common else problem
+    if len(ranked) == 1:
+        return f"{text} ({_runs_text(frame)})"
+    text += f"; {len(ranked)} configurations, {_runs_text(frame)}"
+    return text + (f"; the {len(shown)} {what_coloured} in colour" if len(shown) < len(ranked)
+                   else "")
+
+
+def _suptitle(fig, titles, pooled):
+    chars = int(fig.get_figwidth() * 12)  # 10 pt characters per inch, with a margin
+    text = "\n".join(textwrap.fill(t, chars) for t in titles)
+    if pooled:
+        text += "\nmedian over the runs of each configuration"
+    fig.suptitle(text, fontsize=10)
 
 
 def fitness_over_generations(conn, run_ids=None):
-    """Best and mean, team and individual fitness per generation, one panel per configuration."""
+    """Best and mean fitness per generation, one row of panels per problem: team and
+    individual fitness for problems with teams, the fitness alone otherwise (with its
+    direction when lower is better). One colour per configuration (median over its runs,
+    interquartile band where it has several); the best :data:`MAX_COLOURED` at the last
+    generation in colour, any others in grey."""
     gens = data.generations(conn, run_ids)
     if gens.empty:
         return _empty("no generations recorded")
-    configs = list(dict.fromkeys(gens.configuration))
-    fig, axes = plt.subplots(len(configs), 2, figsize=(10, 3.2 * len(configs)), squeeze=False)
-    for row, config in enumerate(configs):
-        frame = gens[gens.configuration == config]
-        runs = frame.run_id.nunique()
-        for col, (kind, colours) in enumerate((("team", ("#1f4e79", "#7fb3d5")),
-                                               ("individual", ("#d1495b", "#f4a3ae")))):
+    problems = _problems(gens)
+    kinds_of = {p: (["team", "individual"] if gens[gens.problem == p].best_team_fitness.notna().any()
+                    else ["individual"]) for p in problems}
+    cols = max(len(k) for k in kinds_of.values())
+    fig, axes = plt.subplots(len(problems), cols, figsize=(4.6 * cols, 3.1 * len(problems) + 1.4),
+                             squeeze=False, layout="constrained")
+    handles, titles, legend_title = [], [], None
+    pooled = gens.run_id.nunique() > gens.configuration.nunique()
+    for row, problem in enumerate(problems):
+        frame = gens[gens.problem == problem]
+        direction = _direction(conn, set(frame.run_id))
+        kinds = kinds_of[problem]
+        ranked = _ranked(frame, f"best_{kinds[0]}_fitness", direction)
+        shown, others = ranked[:MAX_COLOURED], ranked[MAX_COLOURED:]
+        names, common, varying = describe_configurations(conn, frame)
+        for col in range(cols):
             ax = axes[row, col]
-            _band(ax, frame, f"best_{kind}_fitness", f"best {kind}", colours[0])
-            _band(ax, frame, f"mean_{kind}_fitness", f"mean {kind}", colours[1])
-            ax.set_title(f"{config} ({runs} run{'s' * (runs > 1)}): {kind} fitness", fontsize=9)
-            ax.set_xlabel("generation")
-            ax.legend(fontsize=8)
-    fig.tight_layout()
+            if col >= len(kinds):
+                ax.set_visible(False)
+                continue
+            kind = kinds[col]
+            for c in others:
+                _band(ax, frame[frame.configuration == c], f"best_{kind}_fitness", OTHER, lw=0.8,
+                      band=False)
+            for i, c in enumerate(shown):
+                sub = frame[frame.configuration == c]
+                _band(ax, sub, f"best_{kind}_fitness", COLOURS[i])
+                _band(ax, sub, f"mean_{kind}_fitness", COLOURS[i], ls="--", lw=1.0, band=False)
+            measure = f"{kind} fitness" if len(kinds) > 1 else "fitness"
+            ax.set_ylabel(measure + (f" ({_better(direction)})" if direction == "min" else ""))
+            if len(kinds) > 1:
+                ax.set_title(measure, fontsize=10)
+            _generation_axis(ax)
+        if len(ranked) > 1:
+            handles += [_line(COLOURS[i], f"{names[c]} ({_runs_text(frame[frame.configuration == c])})")
+                        for i, c in enumerate(shown)]
+            legend_title = varying if len(problems) == 1 else None
+        if others:
+            handles.append(_line(OTHER, f"{len(others)} more configurations (best only)", lw=0.8))
+        titles.append(_title(problem, common, ranked, shown, frame,
+                             "best at the last generation"))
+    style = [_line("#444444", "best"), _line("#444444", "mean", ls="--", lw=1.0)]
+    if pooled:
+        style.append(plt.Rectangle((0, 0), 1, 1, color="#444444", alpha=0.18,
+                                   label="interquartile range"))
+    axes[0, 0].legend(handles=style, fontsize=7, loc="best", framealpha=0.8)
+    if handles:
+        _legend_below(fig, handles, legend_title)
+    _suptitle(fig, titles, pooled)
     return fig
 
 
 def team_vs_individual(conn, run_ids=None):
-    """Every evaluated team: team fitness against its best member's individual fitness.
+    """Every evaluated team: team fitness against its best member's individual fitness, one
+    panel per configuration (coloured by generation); the :data:`MAX_PANELS` configurations
+    with the best team fitness at the last generation when there are more.
 
     Selfish high scorers in poor teams sit bottom right; cooperative teams top right.
     """
@@ -64,122 +277,262 @@ def team_vs_individual(conn, run_ids=None):
     ev = ev[ev.team_fitness.notna()]
     if ev.empty:
         return _empty("no team evaluations recorded")
-    fig, ax = plt.subplots(figsize=(6.5, 5))
-    sc = ax.scatter(ev.max_individual_fitness, ev.team_fitness, c=ev.generation, cmap="viridis",
-                    s=10, alpha=0.6)
-    fig.colorbar(sc, ax=ax, label="generation")
-    ax.set_xlabel("best member's individual fitness")
-    ax.set_ylabel("team fitness")
-    ax.set_title("team vs individual fitness of evaluated teams", fontsize=10)
-    fig.tight_layout()
+    gens = data.generations(conn, sorted(set(ev.run_id)))
+    gens = gens[gens.configuration.isin(set(ev.configuration))]
+    ranked = []
+    names, commons = {}, []
+    for problem in _problems(gens):
+        frame = gens[gens.problem == problem]
+        ranked += _ranked(frame, "best_team_fitness", _direction(conn, set(frame.run_id)))
+        n, common, _ = describe_configurations(conn, frame)
+        names.update(n)
+        commons.append(common or problem)
+    shown = ranked[:MAX_PANELS]
+    cols = min(len(shown), 4)
+    rows = math.ceil(len(shown) / cols)
+    size = 2.6 if len(shown) > 1 else 4.4
+    fig, axes = plt.subplots(rows, cols, figsize=(size * cols + 1.2, size * rows + 0.8),
+                             squeeze=False, layout="constrained", sharex=True, sharey=True)
+    vmax = max(int(ev.generation.max()), 1)
+    for ax, c in zip(axes.flat, shown):
+        sub = ev[ev.configuration == c]
+        sc = ax.scatter(sub.max_individual_fitness, sub.team_fitness, c=sub.generation,
+                        cmap="viridis", vmin=0, vmax=vmax, s=8, alpha=0.6, lw=0)
+        if len(shown) > 1:
+            ax.set_title(f"{names[c]} ({_runs_text(sub)})", fontsize=8)
+        ax.grid(alpha=0.3, lw=0.5)
+    for ax in axes.flat[len(shown):]:
+        ax.set_visible(False)
+    label_size = 8 if len(shown) > 1 else 10
+    for ax in axes[-1, :]:
+        ax.set_xlabel("best member's individual fitness", fontsize=label_size)
+    for ax in axes[:, 0]:
+        ax.set_ylabel("team fitness", fontsize=label_size)
+    fig.colorbar(sc, ax=axes, label="generation", shrink=0.8 if rows > 1 else 1.0,
+                 ticks=MaxNLocator(integer=True))
+    left_out = len(ranked) - len(shown)
+    title = f"team vs individual fitness of evaluated teams: {'; '.join(commons)}"
+    title += f" ({_runs_text(ev)})" if len(shown) == 1 else f" ({len(ranked)} configurations)"
+    titles = [title]
+    if left_out:
+        titles.append(f"the {len(shown)} with the best team fitness at the last generation shown;"
+                      f" --run chooses")
+    _suptitle(fig, titles, False)
     return fig
 
 
+def _study_summary(gens):
+    """Last-generation best team and individual fitness of each run, summarised per
+    morphology x series (every other label and setting): median and quartiles over seeds."""
+    last = gens.loc[gens.groupby("run_id").generation.idxmax()]
+    out = {}
+    for key, frame in last.groupby(["morphology", "series"]):
+        row = {"runs": frame.run_id.nunique()}
+        for kind in ("team", "individual"):
+            v = frame[f"best_{kind}_fitness"]
+            row[kind] = (v.median(), v.quantile(0.25), v.quantile(0.75))
+        out[key] = row
+    return out
+
+
 def study_bars(conn, run_ids=None):
-    """Figure 11 / 12 analogues: last-generation best team and individual fitness per
-    morphology and task (mean ± std over seeds), sorted by the large task."""
-    table = data.study_table(conn, run_ids)
-    if table.empty:
+    """Figure 11 / 12 analogues: the last generation's best team and individual fitness per
+    morphology and task, median over seeds with the interquartile range as error bars
+    (inside the data's range, so never below 0 for a non-negative measure), sorted by the
+    largest task's team fitness."""
+    gens = data.generations(conn, run_ids)
+    if gens.empty or "morphology" not in gens:
         return _empty("no foraging runs recorded")
-    tasks = [t for t in ("small", "medium", "large") if t in set(table.task)] or sorted(set(table.task))
-    tasks += sorted(set(table.task) - set(tasks))
-    sort_task = "large" if "large" in tasks else tasks[-1]
-    order = (table[table.task == sort_task].sort_values("team_mean", ascending=False).morphology.tolist())
-    order += sorted(set(table.morphology) - set(order))
-    fig, axes = plt.subplots(1, 2, figsize=(11, 4))
-    width = 0.8 / len(tasks)
-    x = np.arange(len(order))
+    gens = gens[gens.problem == "foraging"].copy()
+    if gens.empty:
+        return _empty("no foraging runs recorded")
+    _, common, _ = describe_configurations(conn, gens, ignore=("morphology",))
+    # a series is a configuration without its morphology: the task, and whatever else differs
+    gens["series"] = gens.run_id.map(_without(conn, gens, ("morphology",)))
+    series_names, _, series_keys = describe_configurations(
+        conn, gens.assign(configuration=gens.series), ignore=("morphology",))
+    gens["series"] = gens.series.map(series_names)
+    summary = _study_summary(gens)
+    task_rank = {"small": 0, "medium": 1, "large": 2}
+    first_task = gens.sort_values("run_id").drop_duplicates("series").set_index("series").task
+    series = sorted(first_task.index, key=lambda s: (task_rank.get(first_task[s], 3),
+                                                     first_task[s], s))
+    sort_series = next((s for s in reversed(series) if first_task[s] == "large"), series[-1])
+
+    def sort_key(m):
+        team = summary.get((m, sort_series), {"team": (math.nan,)})["team"][0]
+        return (math.isnan(team), -team if not math.isnan(team) else 0, m)
+
+    morphs = sorted(set(gens.morphology), key=sort_key)
+    shown = series[:MAX_COLOURED]
+    fig, axes = plt.subplots(1, 2, figsize=(max(8, 1.0 * len(morphs) + 2) * 1.1, 3.9),
+                             layout="constrained")
+    width = 0.8 / len(shown)
+    x = np.arange(len(morphs))
     for ax, kind in zip(axes, ("team", "individual")):
-        for k, task in enumerate(tasks):
-            sub = table[table.task == task].set_index("morphology").reindex(order)
-            ax.bar(x + k * width, sub[f"{kind}_mean"], width, yerr=sub[f"{kind}_std"].fillna(0),
-                   label=task, capsize=2)
-        ax.set_xticks(x + width * (len(tasks) - 1) / 2, order)
-        ax.set_title(f"max {kind} fitness at the last generation (mean ± std over seeds)", fontsize=9)
-        ax.legend(fontsize=8)
-    fig.tight_layout()
+        for k, s in enumerate(shown):
+            med, lo, hi = (np.array([summary.get((m, s), {kind: (np.nan,) * 3})[kind][j]
+                                     for m in morphs]) for j in range(3))
+            ax.bar(x + k * width, med, width, color=COLOURS[k], label=s,
+                   yerr=np.vstack([med - lo, hi - med]), capsize=2,
+                   error_kw={"lw": 0.8, "ecolor": "#333333"})
+        ax.set_xticks(x + width * (len(shown) - 1) / 2, morphs)
+        ax.set_xlabel("morphology")
+        ax.set_ylabel(f"best {kind} fitness, last generation")
+        ax.set_title(f"{kind} fitness", fontsize=10)
+        ax.grid(axis="y", alpha=0.3, lw=0.5)
+    seeds = sorted({r["runs"] for r in summary.values()})
+    seeds_text = f"{seeds[0]}" if len(seeds) == 1 else f"{seeds[0]}–{seeds[-1]}"
+    handles, labels = axes[0].get_legend_handles_labels()
+    if len(shown) > 1:
+        fig.legend(handles, labels, loc="outside lower center", ncols=min(len(shown), 4), fontsize=8,
+                   frameon=False, title=series_keys or None, title_fontsize=8)
+    left_out = f"; {len(series) - len(shown)} more series not shown" if len(series) > len(shown) else ""
+    _suptitle(fig, [f"foraging{': ' + common if common else ''}: best fitness at the last "
+                    f"generation, median over {seeds_text} seed{'s' * (seeds[-1] > 1)} (error "
+                    f"bars: interquartile range); morphologies sorted by "
+                    f"{sort_series + ' ' if len(series) > 1 else ''}team fitness{left_out}"],
+              False)
     return fig
 
 
 def tree_size_over_generations(conn, run_ids=None):
-    """Mean and maximum tree size per generation: bloat."""
+    """Mean tree size (median over runs, interquartile band) and the largest tree per
+    generation: bloat. One panel per problem, one colour per configuration (the
+    :data:`MAX_COLOURED` with the largest mean size at the last generation when there are
+    more; the rest in grey), the legend below the panels."""
     gens = data.generations(conn, run_ids)
     if gens.empty:
         return _empty("no generations recorded")
-    fig, ax = plt.subplots(figsize=(6.5, 4))
-    for config, frame in gens.groupby("configuration", sort=False):
-        _band(ax, frame, "mean_size", f"{config} mean", None)
-        ax.plot(frame.groupby("generation").max_size.max(), ls=":", lw=1, label=f"{config} max")
-    ax.set_xlabel("generation")
-    ax.set_ylabel("nodes")
-    ax.legend(fontsize=7)
-    ax.set_title("tree size over generations", fontsize=10)
-    fig.tight_layout()
+    problems = _problems(gens)
+    fig, axes = plt.subplots(1, len(problems), figsize=(6.4 * len(problems), 4.8), squeeze=False,
+                             layout="constrained")
+    handles, titles, legend_title = [], [], None
+    pooled = gens.run_id.nunique() > gens.configuration.nunique()
+    for ax, problem in zip(axes[0], problems):
+        frame = gens[gens.problem == problem]
+        ranked = _ranked(frame, "mean_size", "max")
+        shown, others = ranked[:MAX_COLOURED], ranked[MAX_COLOURED:]
+        names, common, varying = describe_configurations(conn, frame)
+        for c in others:
+            _band(ax, frame[frame.configuration == c], "mean_size", OTHER, lw=0.8, band=False)
+        for i, c in enumerate(shown):
+            sub = frame[frame.configuration == c]
+            _band(ax, sub, "mean_size", COLOURS[i])
+            ax.plot(sub.groupby("generation").max_size.max(), color=COLOURS[i], ls=":", lw=1)
+        if len(ranked) > 1:
+            handles += [_line(COLOURS[i], f"{names[c]} ({_runs_text(frame[frame.configuration == c])})")
+                        for i, c in enumerate(shown)]
+            legend_title = varying if len(problems) == 1 else None
+        if others:
+            handles.append(_line(OTHER, f"{len(others)} more configurations (mean only)", lw=0.8))
+        ax.set_ylabel("tree size (nodes)")
+        _generation_axis(ax)
+        if len(problems) > 1:
+            ax.set_title(problem, fontsize=10)
+        titles.append(_title(problem, common, ranked, shown, frame, "with the largest trees"))
+    style = [_line("#444444", "mean size"), _line("#444444", "largest tree", ls=":", lw=1)]
+    if pooled:
+        style.append(plt.Rectangle((0, 0), 1, 1, color="#444444", alpha=0.18,
+                                   label="interquartile range of the mean"))
+    axes[0, 0].legend(handles=style, fontsize=7, loc="upper left", framealpha=0.8)
+    if handles:
+        _legend_below(fig, handles, legend_title)
+    _suptitle(fig, ["tree size over generations"] + titles, pooled)
     return fig
 
 
-def _tree_layout(text: str):
-    """Nodes (label, depth) and parent links of a printed tree."""
-    nodes, links, stack, token = [], [], [], ""
-
-    def push(label):
-        nodes.append(label)
-        if stack:
-            links.append((stack[-1], len(nodes) - 1))
-        return len(nodes) - 1
-
-    last = None
+# ------------------------------------------------------------------ one tree
+def _parse_tree(text: str):
+    """Nodes (label, depth) of a printed tree in reading order, and each node's parent."""
+    nodes, parents, stack, token, last = [], [], [], "", None
     for ch in text + " ":
         if ch in "(), ":
             if token:
-                last = push(token)
-                token = ""
+                parents.append(stack[-1] if stack else None)
+                nodes.append((token, len(stack)))
+                last, token = len(nodes) - 1, ""
             if ch == "(":
                 stack.append(last)
             elif ch == ")":
                 stack.pop()
         else:
             token += ch
-    return nodes, links
+    return nodes, parents
+
+
+LINES_PER_COLUMN = 48
+"""An indented tree longer than this is laid out in several columns, side by side."""
+LINE_HEIGHT = 0.17  # inches, for 7.5 pt type
+CHAR_WIDTH = 0.063  # inches per character of 7.5 pt DejaVu Sans Mono
+INDENT = 0.22  # inches per level
 
 
 def best_tree(conn, run_id: int):
-    """The run's best tree drawn as a tree."""
+    """The run's best tree (each tree of a per-agent policy in turn), one node per line,
+    children indented under their parent and joined to it, like a directory listing: labels
+    never overlap, and a long tree continues in a further column, so the figure stays about a
+    page wide whatever the tree's shape."""
     text, fitness = data.best_tree(conn, run_id)
-    if text.startswith("["):
-        text = text[1:-1].split('", "')[0].strip('"')
-    nodes, links = _tree_layout(text)
+    trees = json.loads(text) if text.startswith("[") else [text]
+    nodes, parents, headers = [], [], []
+    for k, tree in enumerate(trees):
+        offset = len(nodes)
+        if len(trees) > 1:
+            headers.append(len(nodes))
+            nodes.append((f"tree {k + 1} of {len(trees)} (agent {k})", 0))
+            parents.append(None)
+            offset += 1
+        n, p = _parse_tree(tree)
+        shift = 1 if len(trees) > 1 else 0
+        nodes += [(label, depth + shift) for label, depth in n]
+        parents += [(headers[-1] if shift else None) if q is None else q + offset for q in p]
     children = {i: [] for i in range(len(nodes))}
-    for parent, child in links:
-        children[parent].append(child)
-    pos, next_x = {}, [0]
-
-    def place(i, depth):
-        if not children[i]:
-            pos[i] = (next_x[0], -depth)
-            next_x[0] += 1
-        else:
-            for c in children[i]:
-                place(c, depth + 1)
-            xs = [pos[c][0] for c in children[i]]
-            pos[i] = (sum(xs) / len(xs), -depth)
-
-    place(0, 0)
-    width = max(4.0, 0.9 * next_x[0])
-    depth = -min(y for _, y in pos.values()) + 1
-    fig, ax = plt.subplots(figsize=(min(width, 30), 1.1 * depth + 1))
-    for parent, child in links:
-        (x0, y0), (x1, y1) = pos[parent], pos[child]
-        ax.plot([x0, x1], [y0, y1], color="#999999", lw=0.8, zorder=1)
-    for i, label in enumerate(nodes):
-        x, y = pos[i]
-        leaf = not children[i]
-        ax.text(x, y, label, ha="center", va="center", fontsize=7, zorder=2,
-                bbox=dict(boxstyle="round,pad=0.25", fc="#cfe8d5" if leaf else "#dbe7f3",
-                          ec="#555555", lw=0.5))
+    for i, p in enumerate(parents):
+        if p is not None:
+            children[p].append(i)
+    columns = math.ceil(len(nodes) / LINES_PER_COLUMN)
+    per_column = math.ceil(len(nodes) / columns)
+    col_of = [i // per_column for i in range(len(nodes))]
+    row_of = [i % per_column for i in range(len(nodes))]
+    col_width = max(d * INDENT + (len(lab) + 2) * CHAR_WIDTH for lab, d in nodes) + 0.3
+    width, top = max(columns * col_width + 0.3, 4.2), 0.62
+    height = top + per_column * LINE_HEIGHT + 0.2
+    fig = plt.figure(figsize=(width, height))
+    ax = fig.add_axes((0, 0, 1, 1))
+    ax.set_xlim(0, width)
+    ax.set_ylim(height, 0)
     ax.set_axis_off()
-    ax.set_title(f"run {run_id}: best tree (fitness {fitness:.2f}, {len(nodes)} nodes)", fontsize=9)
-    fig.tight_layout()
+
+    def xy(i):
+        return 0.2 + col_of[i] * col_width + nodes[i][1] * INDENT, top + (row_of[i] + 0.5) * LINE_HEIGHT
+
+    for child, parent in enumerate(parents):
+        if parent is None:
+            continue
+        px = xy(parent)[0] + 0.08
+        cx, cy = xy(child)
+        for col in range(col_of[parent], col_of[child] + 1):
+            x = px + (col - col_of[parent]) * col_width
+            y0 = xy(parent)[1] + 0.3 * LINE_HEIGHT if col == col_of[parent] else top
+            y1 = cy if col == col_of[child] else top + per_column * LINE_HEIGHT
+            ax.plot([x, x], [y0, y1], color="#9a9a9a", lw=0.7, solid_capstyle="butt")
+        ax.plot([cx - INDENT + 0.08, cx - 0.02], [cy, cy], color="#9a9a9a", lw=0.7)
+    for i, (label, _) in enumerate(nodes):
+        x, y = xy(i)
+        leaf = not children[i]
+        header = i in headers
+        ax.text(x, y, label, ha="left", va="center", family="DejaVu Sans Mono", fontsize=7.5,
+                fontweight="bold" if header else "normal",
+                bbox=None if header else dict(boxstyle="round,pad=0.18", lw=0.4, ec="#666666",
+                                              fc="#cfe8d5" if leaf else "#dbe7f3"))
+    direction = _direction(conn, {run_id})
+    size = len(nodes) - len(headers)
+    ax.text(0.2, 0.22, f"run {run_id}: best tree, fitness {fitness:.2f} ({_better(direction)}),"
+            f" {size} nodes", fontsize=9, va="center")
+    for k, (label, colour) in enumerate((("function", "#dbe7f3"), ("terminal", "#cfe8d5"))):
+        ax.text(0.2 + k * 1.0, 0.46, label, fontsize=7.5, va="center", family="DejaVu Sans Mono",
+                bbox=dict(boxstyle="round,pad=0.18", lw=0.4, ec="#666666", fc=colour))
     return fig
 
 
