@@ -1,10 +1,31 @@
-"""`evoforage plot`: every kind writes a real picture from a smoke run's database."""
+"""`evoforage plot`: what a researcher checks before sending a picture back.
 
+Every kind is drawn from a real smoke run's database through the CLI; the layout rules (a
+bounded size however many runs, axis labels, integer generation ticks, one colour or panel per
+configuration, error bars inside the data, a tree whose labels do not overlap) are checked on a
+database written through the store with known numbers: a small study of many configurations,
+two configurations with the same labels that differ only in their robots, and a bounty run.
+"""
+
+import json
+
+import matplotlib
 import numpy as np
 import pytest
+from matplotlib.container import BarContainer
 from matplotlib.image import imread
 
+from evoforage.analysis import plots
+from evoforage.analysis.data import open_db
 from evoforage.cli import main
+from evoforage.engine.records import EvaluationRecord, GenerationStats
+from evoforage.store.db import RunStore
+
+DPI = 110  # what `evoforage plot` writes at
+
+MORPHOLOGIES = ["1U", "1T", "3U", "3T", "8U", "8T", "4U3T", "4U4T"]
+TASKS = ["small", "medium", "large"]
+GENERATIONS = 6
 
 
 @pytest.fixture(scope="module")
@@ -22,8 +43,9 @@ def test_plot_kinds_write_nontrivial_pngs(smoke_db, tmp_path, kind, capsys):
     extra = ["--run", "1"] if kind == "tree" else []
     assert main(["plot", kind, "--db", str(smoke_db), "-o", str(out), *extra]) == 0
     assert out.stat().st_size > 10_000
-    pixels = imread(out)[..., :3].reshape(-1, 3)
-    colours = np.unique((pixels * 255).astype(np.uint8), axis=0)
+    image = imread(out)
+    assert image.shape[0] <= 1000 and image.shape[1] <= 1400  # a page, not a poster
+    colours = np.unique((image[..., :3].reshape(-1, 3) * 255).astype(np.uint8), axis=0)
     assert len(colours) > 20  # lines, bars, text: more than a blank canvas
 
 
@@ -34,3 +56,248 @@ def test_plot_tree_needs_one_run(smoke_db, tmp_path, capsys):
 
 def test_plot_missing_db_is_exit_2(tmp_path, capsys):
     assert main(["plot", "fitness", "--db", str(tmp_path / "none.db"), "-o", str(tmp_path / "x.png")]) == 2
+
+
+# ------------------------------------------------------------------ a database with known numbers
+def _foraging_config(morphology, task, robots=10):
+    return {"direction": "max", "problem": "foraging", "seed": 1, "preset": "quick",
+            "executor": {"kind": "serial"}, "gp": {"population": 4, "generations": GENERATIONS},
+            "morphology_name": morphology, "morphology_yaml": f"name: {morphology}\n",
+            "task": {"name": task, "robots": robots, "steps": 1200},
+            "teams": {"composition": "heterogeneous", "selection": "individual"}}
+
+
+def _write_run(store, problem, labels, config, seed, fitness_at, team=True, tree="A"):
+    """A run whose generation g has best fitness ``fitness_at(g)`` (team and individual)."""
+    run_id = store.create_run(problem=problem, labels=labels, config={**config, "seed": seed},
+                              seed=seed, generations=GENERATIONS, versions={})
+    for g in range(GENERATIONS):
+        best = fitness_at(g)
+        stats = GenerationStats(best / 10, best / 20, best / 20, best if team else None,
+                                best / 2 if team else None, 10.0 + g + seed, 20 + 2 * g, 3.0,
+                                2, 0, 0)
+        individuals = [(i, tree, best / 10 - i, 5, 3, "init", []) for i in range(2)]
+        evaluations = [EvaluationRecord(k, 7, (0, 1), fitness=best - k,
+                                        team_fitness=(best - k) if team else None,
+                                        individual_fitness=(best / 10, 0.0)) for k in range(2)]
+        store.write_generation(run_id, g, stats, individuals, evaluations, {}, 0.1)
+    store.set_status(run_id, "finished")
+    return run_id
+
+
+def _study_fitness(morphology, task, seed):
+    """Known, non-negative final fitness; the lower seed a good deal worse than the higher."""
+    base = 10 * (MORPHOLOGIES.index(morphology) + 1) + 100 * TASKS.index(task)
+    return base * (0.5 if seed == 1 else 1.0)
+
+
+@pytest.fixture(scope="module")
+def study_db(tmp_path_factory):
+    db = tmp_path_factory.mktemp("plots") / "study.db"
+    with RunStore(db) as store:
+        for m in MORPHOLOGIES:
+            for t in TASKS:
+                for seed in (1, 2):
+                    final = _study_fitness(m, t, seed)
+                    _write_run(store, "foraging", {"morphology": m, "task": t,
+                                                   "team_mode": "heterogeneous/individual"},
+                               _foraging_config(m, t), seed,
+                               lambda g, f=final: f * (g + 1) / GENERATIONS)
+    return db
+
+
+@pytest.fixture(scope="module")
+def mixed_db(tmp_path_factory):
+    """3U on small twice with the same labels (10 and 20 robots), and a bounty run."""
+    db = tmp_path_factory.mktemp("plots") / "mixed.db"
+    labels = {"morphology": "3U", "task": "small", "team_mode": "heterogeneous/individual"}
+    with RunStore(db) as store:
+        for robots, seeds in ((10, (1, 2)), (20, (1,))):
+            for seed in seeds:
+                _write_run(store, "foraging", labels, _foraging_config("3U", "small", robots),
+                           seed, lambda g, r=robots: r + g)
+        _write_run(store, "bounty", {"experiments": "static", "policies": "shared"},
+                   {"direction": "min", "problem": "bounty", "experiments": ["static"],
+                    "policies": "shared", "steps": 2000, "seeds": 1}, 1,
+                   lambda g: 5000.0 - 100 * g, team=False, tree="IF(GT(1.0, N), B, PC)")
+    return db
+
+
+def _pixels(fig):
+    w, h = fig.get_size_inches() * DPI
+    return w, h
+
+
+def _visible(fig):
+    return [ax for ax in fig.axes if ax.get_visible() and ax.get_label() != "<colorbar>"]
+
+
+def _inside_figure(fig, artist):
+    fig.canvas.draw()
+    box = artist.get_window_extent()
+    return box.x0 >= -1 and box.y0 >= -1 and box.x1 <= fig.bbox.x1 + 1 and box.y1 <= fig.bbox.y1 + 1
+
+
+def _legend_texts(fig):
+    return [t.get_text() for leg in fig.legends for t in leg.get_texts()]
+
+
+def _line_colours(ax):
+    return {matplotlib.colors.to_hex(line.get_color()) for line in ax.get_lines()}
+
+
+# ------------------------------------------------------------------ fitness
+def test_fitness_of_many_configurations_stays_a_page(study_db):
+    fig = plots.fitness_over_generations(open_db(study_db))
+    w, h = _pixels(fig)
+    assert w <= 1100 and h <= 700  # was 1100 x 8800 with one row per configuration
+    assert len(_visible(fig)) == 2  # team and individual, not 2 x 24
+    texts = _legend_texts(fig)
+    assert len(texts) == plots.MAX_COLOURED + 1
+    assert texts[-1].startswith(f"{24 - plots.MAX_COLOURED} more configurations")
+    title = " ".join(fig._suptitle.get_text().split())
+    assert "24 configurations" in title and f"the {plots.MAX_COLOURED} best" in title
+    assert _inside_figure(fig, fig._suptitle)
+    # the coloured ones are the best at the last generation: 4U4T and 4U3T on the large task
+    assert texts[0].startswith("4U4T / large") and texts[1].startswith("4U3T / large")
+    coloured = _line_colours(_visible(fig)[0]) - {plots.OTHER}
+    assert len(coloured) == plots.MAX_COLOURED
+
+
+def test_fitness_axes_are_labelled_with_whole_generations(study_db):
+    fig = plots.fitness_over_generations(open_db(study_db))
+    fig.canvas.draw()
+    for ax in _visible(fig):
+        assert ax.get_ylabel() and ax.get_xlabel() == "generation"
+        ticks = [t for t in ax.get_xticks() if ax.get_xlim()[0] <= t <= ax.get_xlim()[1]]
+        assert ticks and all(float(t).is_integer() for t in ticks)
+
+
+def test_fitness_tells_same_label_configurations_apart(mixed_db):
+    fig = plots.fitness_over_generations(open_db(mixed_db))
+    texts = _legend_texts(fig)
+    assert any("robots 10" in t and "2 runs" in t for t in texts)
+    assert any("robots 20" in t and "1 run" in t for t in texts)
+    team_ax = _visible(fig)[0]
+    assert len(_line_colours(team_ax)) == 2  # one colour per configuration
+    assert not any("more configurations" in t for t in texts)
+
+
+def test_fitness_of_a_problem_without_teams_is_one_panel_in_its_direction(mixed_db):
+    conn = open_db(mixed_db)
+    fig = plots.fitness_over_generations(conn, [4])
+    axes = _visible(fig)
+    assert len(axes) == 1
+    assert "lower is better" in axes[0].get_ylabel()
+    title = fig._suptitle.get_text()
+    assert title.startswith("bounty: experiments static, policies shared")
+    best = axes[0].get_lines()[0]
+    assert list(best.get_ydata()) == [500.0 - 10 * g for g in range(GENERATIONS)]
+    # with the foraging runs: a row of its own, never the foraging team panel
+    fig = plots.fitness_over_generations(conn)
+    assert len(_visible(fig)) == 3
+    assert _pixels(fig)[1] <= 900
+
+
+# ------------------------------------------------------------------ size
+def test_size_legend_is_outside_the_data_and_bounded(study_db):
+    fig = plots.tree_size_over_generations(open_db(study_db))
+    fig.canvas.draw()
+    (ax,) = _visible(fig)
+    (legend,) = fig.legends
+    assert len(legend.get_texts()) == plots.MAX_COLOURED + 1  # was 52 entries over the data
+    assert not legend.get_window_extent().overlaps(ax.get_window_extent())
+    assert _pixels(fig)[0] <= 1100 and _pixels(fig)[1] <= 700
+    assert ax.get_ylabel() == "tree size (nodes)"
+
+
+# ------------------------------------------------------------------ cooperation
+def test_cooperation_has_a_panel_per_configuration(mixed_db, study_db):
+    fig = plots.team_vs_individual(open_db(mixed_db))
+    panels = _visible(fig)
+    assert len(panels) == 2  # the two 3U small configurations; bounty has no teams
+    assert {ax.get_title().split(" (")[0] for ax in panels} == {"robots 10", "robots 20"}
+    assert sorted(len(ax.collections[0].get_offsets()) for ax in panels) == \
+        [2 * GENERATIONS, 2 * 2 * GENERATIONS]
+    fig = plots.team_vs_individual(open_db(study_db))
+    assert len(_visible(fig)) == plots.MAX_PANELS
+    assert f"{plots.MAX_PANELS} with the best team fitness" in " ".join(
+        fig._suptitle.get_text().split())
+    assert _pixels(fig)[0] <= 1300 and _pixels(fig)[1] <= 1000
+    assert _inside_figure(fig, fig._suptitle)
+
+
+# ------------------------------------------------------------------ study
+def test_study_bars_are_medians_with_quartiles_never_below_zero(study_db):
+    fig = plots.study_bars(open_db(study_db))
+    team_ax, indiv_ax = _visible(fig)
+    assert team_ax.get_ylabel() and indiv_ax.get_ylabel()
+    title = " ".join(fig._suptitle.get_text().split())
+    assert "median over 2 seeds (error bars: interquartile range)" in title
+    assert "sorted by team fitness on large" in title
+    order = [t.get_text() for t in team_ax.get_xticklabels()]
+    assert order == MORPHOLOGIES[::-1]  # sorted by the large task, best first
+    bars = [c for c in team_ax.containers if isinstance(c, BarContainer)]
+    assert len(bars) == len(TASKS)
+    for container, task in zip(bars, TASKS):
+        heights = [bar.get_height() for bar in container.patches]
+        finals = [[_study_fitness(m, task, s) for s in (1, 2)] for m in order]
+        assert heights == pytest.approx([np.median(f) for f in finals])
+        lows = [np.quantile(f, 0.25) for f in finals]
+        segments = container.errorbar.lines[2][0].get_segments()
+        assert [seg[0][1] for seg in segments] == pytest.approx(lows)
+        assert min(seg[0][1] for seg in segments) >= 0
+    assert [t.get_text() for t in fig.legends[0].get_texts()] == TASKS
+
+
+# ------------------------------------------------------------------ tree
+def _wide_tree(depth):
+    """A full ternary tree: 3**depth leaves, as wide as a printed tree gets."""
+    if depth == 0:
+        return "ReadingToDistance"
+    child = _wide_tree(depth - 1)
+    return f"IF_WheelDriveFromBearing({child}, {child}, {child})"
+
+
+def test_tree_is_readable_at_a_bounded_size(tmp_path):
+    db = tmp_path / "tree.db"
+    tree = _wide_tree(4)  # 121 nodes, 81 leaves
+    with RunStore(db) as store:
+        _write_run(store, "foraging", {"morphology": "3U", "task": "small"},
+                   _foraging_config("3U", "small"), 1, lambda g: 1.0, tree=tree)
+    fig = plots.best_tree(open_db(db), 1)
+    w, h = _pixels(fig)
+    assert w <= 1400 and h <= 1100  # was 3168 px wide for a 60-leaf tree
+    fig.canvas.draw()
+    boxes = [t.get_window_extent() for t in fig.axes[0].texts]
+    assert len(boxes) == 121 + 3  # every node, the title and the colour key
+    node_boxes = boxes[:121]
+    assert all(b.x0 >= 0 and b.x1 <= fig.bbox.x1 and b.y0 >= 0 and b.y1 <= fig.bbox.y1
+               for b in boxes)
+    overlapping = [(i, j) for i in range(len(node_boxes)) for j in range(i)
+                   if node_boxes[i].overlaps(node_boxes[j])]
+    assert not overlapping
+    assert "121 nodes" in fig.axes[0].texts[-3].get_text()
+
+
+def test_tree_of_a_per_agent_policy_draws_every_tree(tmp_path):
+    db = tmp_path / "agents.db"
+    with RunStore(db) as store:
+        _write_run(store, "bounty", {"experiments": "static", "policies": "per-agent"},
+                   {"direction": "min", "problem": "bounty"}, 1, lambda g: 10.0, team=False,
+                   tree=json.dumps(["add(B, N)", "PC"]))
+    fig = plots.best_tree(open_db(db), 1)
+    texts = [t.get_text() for t in fig.axes[0].texts]
+    assert texts[:6] == ["tree 1 of 2 (agent 0)", "add", "B", "N", "tree 2 of 2 (agent 1)", "PC"]
+    assert "lower is better" in texts[6] and "4 nodes" in texts[6]
+
+
+def test_configuration_names_say_what_differs(mixed_db):
+    from evoforage.analysis import data
+
+    conn = open_db(mixed_db)
+    runs = data.runs(conn, [1, 2, 3])
+    names, common, varying = plots.describe_configurations(conn, runs)
+    assert sorted(names.values()) == ["robots 10", "robots 20"]
+    assert common == "morphology 3U, task small, team mode heterogeneous/individual"
+    assert varying == ""

@@ -388,11 +388,10 @@ def study_bars(conn, run_ids=None):
         fig.legend(handles, labels, loc="outside lower center", ncols=min(len(shown), 4), fontsize=8,
                    frameon=False, title=series_keys or None, title_fontsize=8)
     left_out = f"; {len(series) - len(shown)} more series not shown" if len(series) > len(shown) else ""
-    _suptitle(fig, [f"foraging{': ' + common if common else ''}: best fitness at the last "
+    _suptitle(fig, [f"foraging{', ' + common if common else ''}: best fitness at the last "
                     f"generation, median over {seeds_text} seed{'s' * (seeds[-1] > 1)} (error "
-                    f"bars: interquartile range); morphologies sorted by "
-                    f"{sort_series + ' ' if len(series) > 1 else ''}team fitness{left_out}"],
-              False)
+                    f"bars: interquartile range); morphologies sorted by team fitness"
+                    f"{' on ' + sort_series if len(series) > 1 else ''}{left_out}"], False)
     return fig
 
 
