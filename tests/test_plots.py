@@ -234,7 +234,7 @@ def test_study_bars_are_medians_with_quartiles_never_below_zero(study_db):
     assert team_ax.get_ylabel() and indiv_ax.get_ylabel()
     title = " ".join(fig._suptitle.get_text().split())
     assert "median over 2 seeds (error bars: interquartile range)" in title
-    assert "sorted by team fitness on large" in title
+    assert "sorted by team fitness on the large task" in title
     order = [t.get_text() for t in team_ax.get_xticklabels()]
     assert order == MORPHOLOGIES[::-1]  # sorted by the large task, best first
     bars = [c for c in team_ax.containers if isinstance(c, BarContainer)]

@@ -176,6 +176,15 @@ def _generation_axis(ax):
     ax.grid(alpha=0.3, lw=0.5)
 
 
+def _entry(name, frame, config, among) -> str:
+    """A legend entry: the configuration's name, with its number of runs when the
+    configurations ``among`` do not all have the same."""
+    counts = frame[frame.configuration.isin(among)].groupby("configuration").run_id.nunique()
+    if counts.nunique() == 1:
+        return name
+    return f"{name} ({_runs_text(frame[frame.configuration == config])})"
+
+
 def _runs_text(frame) -> str:
     n = frame.run_id.nunique()
     return f"{n} run{'s' * (n != 1)}"
@@ -198,7 +207,7 @@ def _title(problem, common, ranked, shown, frame, what_coloured) -> str:
 
 
 def _suptitle(fig, titles, pooled):
-    chars = int(fig.get_figwidth() * 12)  # 10 pt characters per inch, with a margin
+    chars = int(fig.get_figwidth() * 13)  # 10 pt characters per inch, with a margin
     text = "\n".join(textwrap.fill(t, chars) for t in titles)
     if pooled:
         text += "\nmedian over the runs of each configuration"
@@ -218,7 +227,7 @@ def fitness_over_generations(conn, run_ids=None):
     kinds_of = {p: (["team", "individual"] if gens[gens.problem == p].best_team_fitness.notna().any()
                     else ["individual"]) for p in problems}
     cols = max(len(k) for k in kinds_of.values())
-    fig, axes = plt.subplots(len(problems), cols, figsize=(4.6 * cols, 3.1 * len(problems) + 1.4),
+    fig, axes = plt.subplots(len(problems), cols, figsize=(3.9 * cols, 2.9 * len(problems) + 1.4),
                              squeeze=False, layout="constrained")
     handles, titles, legend_title = [], [], None
     pooled = gens.run_id.nunique() > gens.configuration.nunique()
@@ -248,7 +257,7 @@ def fitness_over_generations(conn, run_ids=None):
                 ax.set_title(measure, fontsize=10)
             _generation_axis(ax)
         if len(ranked) > 1:
-            handles += [_line(COLOURS[i], f"{names[c]} ({_runs_text(frame[frame.configuration == c])})")
+            handles += [_line(COLOURS[i], _entry(names[c], frame, c, ranked))
                         for i, c in enumerate(shown)]
             legend_title = varying if len(problems) == 1 else None
         if others:
@@ -288,9 +297,9 @@ def team_vs_individual(conn, run_ids=None):
         names.update(n)
         commons.append(common or problem)
     shown = ranked[:MAX_PANELS]
-    cols = min(len(shown), 4)
+    cols = len(shown) if len(shown) <= 4 else 3 if len(shown) <= 6 else 4
     rows = math.ceil(len(shown) / cols)
-    size = 2.6 if len(shown) > 1 else 4.4
+    size = 2.0 if len(shown) > 1 else 4.2
     fig, axes = plt.subplots(rows, cols, figsize=(size * cols + 1.2, size * rows + 0.8),
                              squeeze=False, layout="constrained", sharex=True, sharey=True)
     vmax = max(int(ev.generation.max()), 1)
@@ -299,10 +308,15 @@ def team_vs_individual(conn, run_ids=None):
         sc = ax.scatter(sub.max_individual_fitness, sub.team_fitness, c=sub.generation,
                         cmap="viridis", vmin=0, vmax=vmax, s=8, alpha=0.6, lw=0)
         if len(shown) > 1:
-            ax.set_title(f"{names[c]} ({_runs_text(sub)})", fontsize=8)
+            ax.set_title(_entry(names[c], ev, c, ranked), fontsize=8)
         ax.grid(alpha=0.3, lw=0.5)
-    for ax in axes.flat[len(shown):]:
-        ax.set_visible(False)
+    for k, ax in enumerate(axes.flat):
+        if k >= len(shown):
+            ax.set_visible(False)
+            if k >= cols:  # the panel above is the last of its column: give it the x axis
+                axes.flat[k - cols].xaxis.set_tick_params(labelbottom=True)
+                axes.flat[k - cols].set_xlabel("best member's individual fitness",
+                                               fontsize=8)
     label_size = 8 if len(shown) > 1 else 10
     for ax in axes[-1, :]:
         ax.set_xlabel("best member's individual fitness", fontsize=label_size)
@@ -365,7 +379,7 @@ def study_bars(conn, run_ids=None):
 
     morphs = sorted(set(gens.morphology), key=sort_key)
     shown = series[:MAX_COLOURED]
-    fig, axes = plt.subplots(1, 2, figsize=(max(8, 1.0 * len(morphs) + 2) * 1.1, 3.9),
+    fig, axes = plt.subplots(1, 2, figsize=(min(max(7.5, 0.8 * len(morphs) + 2.6), 10.0), 4.0),
                              layout="constrained")
     width = 0.8 / len(shown)
     x = np.arange(len(morphs))
@@ -391,7 +405,7 @@ def study_bars(conn, run_ids=None):
     _suptitle(fig, [f"foraging{', ' + common if common else ''}: best fitness at the last "
                     f"generation, median over {seeds_text} seed{'s' * (seeds[-1] > 1)} (error "
                     f"bars: interquartile range); morphologies sorted by team fitness"
-                    f"{' on ' + sort_series if len(series) > 1 else ''}{left_out}"], False)
+                    f"{' on the ' + sort_series + ' task' if len(series) > 1 else ''}{left_out}"], False)
     return fig
 
 
@@ -404,7 +418,7 @@ def tree_size_over_generations(conn, run_ids=None):
     if gens.empty:
         return _empty("no generations recorded")
     problems = _problems(gens)
-    fig, axes = plt.subplots(1, len(problems), figsize=(6.4 * len(problems), 4.8), squeeze=False,
+    fig, axes = plt.subplots(1, len(problems), figsize=(7.2 * len(problems), 4.6), squeeze=False,
                              layout="constrained")
     handles, titles, legend_title = [], [], None
     pooled = gens.run_id.nunique() > gens.configuration.nunique()
@@ -420,7 +434,7 @@ def tree_size_over_generations(conn, run_ids=None):
             _band(ax, sub, "mean_size", COLOURS[i])
             ax.plot(sub.groupby("generation").max_size.max(), color=COLOURS[i], ls=":", lw=1)
         if len(ranked) > 1:
-            handles += [_line(COLOURS[i], f"{names[c]} ({_runs_text(frame[frame.configuration == c])})")
+            handles += [_line(COLOURS[i], _entry(names[c], frame, c, ranked))
                         for i, c in enumerate(shown)]
             legend_title = varying if len(problems) == 1 else None
         if others:
@@ -437,7 +451,7 @@ def tree_size_over_generations(conn, run_ids=None):
     axes[0, 0].legend(handles=style, fontsize=7, loc="upper left", framealpha=0.8)
     if handles:
         _legend_below(fig, handles, legend_title)
-    _suptitle(fig, ["tree size over generations"] + titles, pooled)
+    _suptitle(fig, [f"tree size over generations, {titles[0]}", *titles[1:]], pooled)
     return fig
 
 
