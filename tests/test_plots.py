@@ -55,7 +55,8 @@ def test_plot_tree_needs_one_run(smoke_db, tmp_path, capsys):
 
 
 def test_plot_missing_db_is_exit_2(tmp_path, capsys):
-    assert main(["plot", "fitness", "--db", str(tmp_path / "none.db"), "-o", str(tmp_path / "x.png")]) == 2
+    assert main(["plot", "fitness", "--db", str(tmp_path / "none.db"),
+                 "-o", str(tmp_path / "x.png")]) == 2
 
 
 # ------------------------------------------------------------------ a database with known numbers

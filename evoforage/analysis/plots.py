@@ -224,8 +224,8 @@ def fitness_over_generations(conn, run_ids=None):
     if gens.empty:
         return _empty("no generations recorded")
     problems = _problems(gens)
-    kinds_of = {p: (["team", "individual"] if gens[gens.problem == p].best_team_fitness.notna().any()
-                    else ["individual"]) for p in problems}
+    has_teams = {p: gens[gens.problem == p].best_team_fitness.notna().any() for p in problems}
+    kinds_of = {p: ["team", "individual"] if has_teams[p] else ["individual"] for p in problems}
     cols = max(len(k) for k in kinds_of.values())
     fig, axes = plt.subplots(len(problems), cols, figsize=(3.9 * cols, 2.9 * len(problems) + 1.4),
                              squeeze=False, layout="constrained")
@@ -399,13 +399,15 @@ def study_bars(conn, run_ids=None):
     seeds_text = f"{seeds[0]}" if len(seeds) == 1 else f"{seeds[0]}–{seeds[-1]}"
     handles, labels = axes[0].get_legend_handles_labels()
     if len(shown) > 1:
-        fig.legend(handles, labels, loc="outside lower center", ncols=min(len(shown), 4), fontsize=8,
-                   frameon=False, title=series_keys or None, title_fontsize=8)
-    left_out = f"; {len(series) - len(shown)} more series not shown" if len(series) > len(shown) else ""
+        fig.legend(handles, labels, loc="outside lower center", ncols=min(len(shown), 4),
+                   fontsize=8, frameon=False, title=series_keys or None, title_fontsize=8)
+    left_out = (f"; {len(series) - len(shown)} more series not shown"
+                if len(series) > len(shown) else "")
+    sorted_by = f" on the {sort_series} task" if len(series) > 1 else ""
     _suptitle(fig, [f"foraging{', ' + common if common else ''}: best fitness at the last "
                     f"generation, median over {seeds_text} seed{'s' * (seeds[-1] > 1)} (error "
                     f"bars: interquartile range); morphologies sorted by team fitness"
-                    f"{' on the ' + sort_series + ' task' if len(series) > 1 else ''}{left_out}"], False)
+                    f"{sorted_by}{left_out}"], False)
     return fig
 
 
@@ -518,7 +520,8 @@ def best_tree(conn, run_id: int):
     ax.set_axis_off()
 
     def xy(i):
-        return 0.2 + col_of[i] * col_width + nodes[i][1] * INDENT, top + (row_of[i] + 0.5) * LINE_HEIGHT
+        return (0.2 + col_of[i] * col_width + nodes[i][1] * INDENT,
+                top + (row_of[i] + 0.5) * LINE_HEIGHT)
 
     for child, parent in enumerate(parents):
         if parent is None:
