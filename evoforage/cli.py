@@ -38,8 +38,11 @@ def cmd_evolve(args) -> int:
         run_id = args.resume
         overrides = {k: v for k, v in (("kind", args.executor), ("workers", args.workers),
                                        ("scheduler", args.scheduler)) if v}
-        if overrides:
-            exp = exp.model_copy(update={"executor": exp.executor.model_copy(update=overrides)})
+        if overrides:  # where this sitting runs its evaluations; the run stays the same
+            from evoforage.config import validate
+
+            executor = validate(type(exp.executor), {**exp.executor.model_dump(), **overrides})
+            exp = exp.model_copy(update={"executor": executor})
     else:
         options = {k: v for k, v in vars(args).items() if v is not None}
         exp = plugin.resolve(args.config, options)
@@ -97,6 +100,8 @@ def cmd_sweep(args) -> int:
                           "expected a problem name")
     plugin = get_problem(problem_name)
     name, experiments = plugin.load_study(loaded)  # the whole grid is validated first
+    if args.db is None:  # a study's own database: its runs never mix with other runs
+        args.db = str(Path(DEFAULT_DB).parent / f"{_file_name(name)}.db")
     store = RunStore(args.db)
     summaries = []
     plan = sweep_plan(store, plugin, experiments)
@@ -146,6 +151,25 @@ def cmd_report(args) -> int:
     from evoforage.progress import fmt, print_json
     from evoforage.store.db import RunStore
 
+    if args.claims and not args.study:
+        raise ConfigError("--claims", None, "", "--claims goes with --study")
+    if args.study and args.claims:
+        from evoforage.analysis.data import generations, open_db
+        from evoforage.problems.foraging.claims import check_claims, format_claims, last_generation
+
+        last = last_generation(generations(open_db(args.db)))
+        mixed = last.groupby(["morphology", "task"]).configuration.nunique()
+        if (mixed > 1).any():
+            first = mixed[mixed > 1].index[0]
+            raise ConfigError("--claims", None, "", f"{args.db} holds runs of several "
+                              f"configurations of {first[0]} {first[1]}; check claims on one "
+                              f"study's database")
+        claims = check_claims(last)
+        if args.json:
+            print_json([c.to_dict() for c in claims])
+        else:
+            print(format_claims(claims))
+        return 0
     if args.study:
         from evoforage.analysis.data import open_db, study_table
 
@@ -173,39 +197,50 @@ def cmd_report(args) -> int:
     if not rows:
         print(f"no runs in {args.db}")
         return 0
-    from rich.console import Console
-    from rich.table import Table
-
     def labels(r):
         return " ".join(str(v) for v in r["labels"].values())
 
-    console = Console()
-    table = Table(title=f"runs in {args.db}")
-    for col in ("run", "problem", "labels", "config", "gens", "status", "best", "final",
-                "best team", "final team", "retried"):
-        table.add_column(col, justify="right" if col in ("run", "gens", "best", "final",
-                                                         "best team", "final team",
-                                                         "retried") else "left")
-    for r in rows:
-        table.add_row(str(r["run_id"]), r["problem"], labels(r), r["fingerprint"],
-                      f"{r['generations_done']}/{r['generations_planned']}", r["status"],
-                      fmt(r["best_individual_fitness"]), fmt(r["final_individual_fitness"]),
-                      fmt(r["best_team_fitness"]), fmt(r["final_team_fitness"]),
-                      str(r["retried_evaluations"]))
-    console.print(table)
+    head = ("run", "problem", "labels", "config", "gens", "status", "best", "final", "team",
+            "final team", "retried")
+    body = [(str(r["run_id"]), r["problem"], labels(r), r["fingerprint"],
+             f"{r['generations_done']}/{r['generations_planned']}", r["status"],
+             fmt(r["best_individual_fitness"]), fmt(r["final_individual_fitness"]),
+             fmt(r["best_team_fitness"]), fmt(r["final_team_fitness"]),
+             str(r["retried_evaluations"])) for r in rows]
+    print_table(f"runs in {args.db} (best and final: the best individual's fitness; team: the "
+                "best team's)", head, body, right=("run", "gens", "best", "final", "team",
+                                                   "final team", "retried"))
     groups = group_rows(rows)
-    if groups:
-        gt = Table(title="across the seeds of one configuration (best fitness)")
-        for col in ("problem", "labels", "config", "runs", "individual mean ± std",
-                    "team mean ± std"):
-            gt.add_column(col)
-        for g in groups:
-            gt.add_row(g["problem"], labels(g), g["fingerprint"], str(g["runs"]),
-                       f"{fmt(g['individual_mean'])} ± {fmt(g['individual_std'])}",
-                       f"{fmt(g['team_mean'])} ± {fmt(g['team_std'])}"
-                       if g["team_mean"] is not None else "-")
-        console.print(gt)
+    print_table("across the seeds of one configuration (best fitness, mean ± std)",
+                ("problem", "labels", "config", "runs", "individual", "team"),
+                [(g["problem"], labels(g), g["fingerprint"], str(g["runs"]),
+                  f"{fmt(g['individual_mean'])} ± {fmt(g['individual_std'])}",
+                  f"{fmt(g['team_mean'])} ± {fmt(g['team_std'])}"
+                  if g["team_mean"] is not None else "-") for g in groups], right=("runs",))
     return 0
+
+
+def print_table(title: str, head: tuple, body: list[tuple], right: tuple = ()) -> None:
+    """A rich table in a terminal (cells fold, never cut); plain aligned text when piped."""
+    from rich.console import Console
+    from rich.table import Table
+
+    console = Console()
+    if console.is_terminal:
+        table = Table(title=title)
+        for col in head:
+            table.add_column(col, justify="right" if col in right else "left",
+                             overflow="fold")
+        for row in body:
+            table.add_row(*row)
+        console.print(table)
+        return
+    widths = [max(len(str(x)) for x in column) for column in zip(head, *body)]
+    print(title)
+    for row in (head, *body):
+        print("  ".join(str(x).rjust(w) if h in right else str(x).ljust(w)
+                        for x, w, h in zip(row, widths, head)).rstrip())
+    print()
 
 
 def _run_and_plugin(store, run_id: int):
@@ -298,12 +333,19 @@ def cmd_plot(args) -> int:
 
 
 # ---------------------------------------------------------------------------- parser
+class OneLineParser(argparse.ArgumentParser):
+    """Bad flags are one line on stderr and exit code 2, like every other bad input."""
+
+    def error(self, message: str):
+        self.exit(2, f"error: {self.prog}: {message} (see {self.prog} --help)\n")
+
+
 def build_parser(evolve_problem: str = DEFAULT_PROBLEM) -> argparse.ArgumentParser:
-    """The whole parser; ``evolve`` carries ``evolve_problem``'s own flags."""
-    from evoforage.problems import available_problems, get_problem
+    """The whole parser; ``evolve`` and ``bench`` carry ``evolve_problem``'s own flags."""
+    from evoforage.problems import ProblemPlugin, available_problems, get_problem
 
     plugins = available_problems()
-    parser = argparse.ArgumentParser(
+    parser = OneLineParser(
         prog="evoforage", description=__doc__.splitlines()[0],
         epilog="problems: " + "; ".join(f"{n} ({p.summary})" for n, p in plugins.items()))
     sub = parser.add_subparsers(dest="command", required=True)
@@ -312,13 +354,16 @@ def build_parser(evolve_problem: str = DEFAULT_PROBLEM) -> argparse.ArgumentPars
                          description=f"Evolve into the run database. These are the "
                                      f"{evolve_problem} problem's flags; `evoforage evolve "
                                      f"--problem NAME --help` shows another problem's.")
-    evo.add_argument("--problem", choices=list(plugins), default=None,
+    evolving = [n for n, p in plugins.items() if p.evolves]
+    evo.add_argument("--problem", choices=evolving, default=None,
                      help=f"the problem (default {DEFAULT_PROBLEM}; with --resume, the run's)")
-    add_evolve_arguments(evo, get_problem(evolve_problem))
+    chosen = get_problem(evolve_problem)
+    add_evolve_arguments(evo, chosen if chosen.evolves else get_problem(DEFAULT_PROBLEM))
 
     sweep = sub.add_parser("sweep", help="a study: a grid of runs into one database (resumable)")
     sweep.add_argument("study", help="STUDY.yaml (its `problem:` says which; default foraging)")
-    sweep.add_argument("--db", default=DEFAULT_DB, help=f"run database (default {DEFAULT_DB})")
+    sweep.add_argument("--db", default=None, help=f"run database (default "
+                                                  f"{Path(DEFAULT_DB).parent}/STUDY-NAME.db)")
     sweep.add_argument("--workers", type=positive_int, help="worker processes per run")
     sweep.add_argument("--json", action="store_true", help="print the summary as JSON")
     sweep.add_argument("--quiet", action="store_true", help="no progress bars")
@@ -330,6 +375,9 @@ def build_parser(evolve_problem: str = DEFAULT_PROBLEM) -> argparse.ArgumentPars
     rep.add_argument("--json", action="store_true", help="print the rows as JSON")
     rep.add_argument("--study", action="store_true",
                      help="the foraging study's Figure 11/12 as a table: morphology x task")
+    rep.add_argument("--claims", action="store_true",
+                     help="with --study: the report's claims about morphologies, each checked "
+                          "with Mann-Whitney U tests (Holm-corrected)")
     rep.set_defaults(func=cmd_report)
 
     show = sub.add_parser("show", help="the best individual's trees of a run")
@@ -349,11 +397,23 @@ def build_parser(evolve_problem: str = DEFAULT_PROBLEM) -> argparse.ArgumentPars
     plot.add_argument("--db", default=DEFAULT_DB, help=f"run database (default {DEFAULT_DB})")
     plot.add_argument("--run", type=int, action="append", metavar="RUN_ID",
                       help="limit to these runs (repeatable); `tree` takes one")
-    plot.add_argument("-o", "--output", required=True, metavar="OUT.png")
+    plot.add_argument("-o", "--output", required=True, metavar="OUT.png",
+                      help="the picture to write (required)")
     plot.set_defaults(func=cmd_plot)
 
-    from evoforage.bench import register as register_bench
-    register_bench(sub)
+    bench = sub.add_parser("bench", help="measure a problem's evaluation speed",
+                           description=f"Measure where an evaluation's time goes. These are "
+                                       f"the {evolve_problem} problem's flags; `evoforage bench "
+                                       f"--problem NAME --help` shows another problem's.")
+    benching = [n for n, p in plugins.items()
+                if type(p).add_bench_arguments is not ProblemPlugin.add_bench_arguments]
+    bench.add_argument("--problem", choices=benching, default=None,
+                       help=f"the problem (default {DEFAULT_PROBLEM})")
+    if not chosen.add_bench_arguments(bench):
+        get_problem(DEFAULT_PROBLEM).add_bench_arguments(bench)
+
+    from evoforage.learning.cli import register as register_unlearn
+    register_unlearn(sub)  # learners shared by problems (unlearning), not a problem
 
     taken = set(sub.choices)
     for name, plugin in plugins.items():
@@ -361,14 +421,22 @@ def build_parser(evolve_problem: str = DEFAULT_PROBLEM) -> argparse.ArgumentPars
             continue
         group = sub.add_parser(name, help=plugin.summary, description=plugin.summary)
         group_sub = group.add_subparsers(dest=f"{name}_command", required=True)
-        evolve = group_sub.add_parser("evolve", help=f"evolve for {name} (= evoforage evolve "
-                                                     f"--problem {name})")
-        evolve.set_defaults(problem=name)
-        add_evolve_arguments(evolve, plugin)
+        if plugin.evolves:
+            evolve = group_sub.add_parser("evolve", help=f"evolve for {name} (= evoforage "
+                                                         f"evolve --problem {name})")
+            evolve.set_defaults(problem=name)
+            add_evolve_arguments(evolve, plugin)
         plugin.register_commands(group_sub)
         if name == DEFAULT_PROBLEM:  # its own commands keep their top-level names
             plugin.register_commands(sub)
     return parser
+
+
+def _file_name(name: str) -> str:
+    """A study name as a file name."""
+    import re
+
+    return re.sub(r"[^A-Za-z0-9._-]+", "-", name).strip("-.") or "study"
 
 
 def _db_of(argv: list[str]) -> str:
@@ -418,8 +486,10 @@ def main(argv: list[str] | None = None) -> int:
     except sqlite3.DatabaseError as err:  # damaged below what the store checks on opening
         print(f"error: {_db_of(argv)}: the run database is corrupt ({err})", file=sys.stderr)
         return 2
-    except BrokenPipeError:  # `evoforage report --json | head`
-        sys.stderr.close()
+    except BrokenPipeError:  # `evoforage report --json | head`: the reader has gone
+        import os
+
+        os.dup2(os.open(os.devnull, os.O_WRONLY), sys.stdout.fileno())
         return 0
     except KeyboardInterrupt:
         print("interrupted: resume with `evoforage evolve --resume RUN_ID`", file=sys.stderr)

@@ -26,6 +26,7 @@ import json
 import math
 import os
 import sqlite3
+import sys
 import time
 from pathlib import Path
 
@@ -128,8 +129,13 @@ class RunStore:
     def _open_for_writing(self) -> sqlite3.Connection:
         if self.path.is_dir():
             raise StoreError(f"--db {self.path} is a directory, not a database file")
+        if self.path.parent.exists() and not self.path.parent.is_dir():
+            raise StoreError(f"--db {self.path}: {self.path.parent} is a file, not a directory")
         try:
-            self.path.parent.mkdir(parents=True, exist_ok=True)
+            if not self.path.parent.exists():
+                self.path.parent.mkdir(parents=True)
+                print(f"note: created the directory {self.path.parent}/ for {self.path.name}",
+                      file=sys.stderr)
         except OSError as err:
             raise StoreError(f"--db {self.path}: cannot create its directory ({err.strerror})") from None
         conn = None

@@ -1,11 +1,14 @@
-"""Statistics over seeds, the document-style tables and the bounty plots.
+"""Statistics over seeds, the paper-style tables and the bounty plots.
+
+The tables and figures of Wicke, Freelan and Luke, "Bounty Hunters and Multiagent Task
+Allocation" (AAMAS 2015) (``DOCUMENT_TABLES``: its Tables 1–4).
 
 Per (method, experiment) over ``seeds`` runs:
 
 * ``mean_total_bounty`` — time average of the total bounty over the whole
   run, averaged over seeds;
 * ``last10_total_bounty`` — mean over the last 10 % of the steps, averaged
-  over seeds (the statistic the document's tables match);
+  over seeds (the statistic the paper's tables match);
 * ``final_total_bounty`` — the total bounty at the last step, averaged;
 * ``std`` — sample standard deviation (ddof = 1; 0 for one seed) across
   seeds of the per-seed last-10 % means.
@@ -15,7 +18,7 @@ better) with equivalence classes from pairwise two-sided Mann–Whitney U
 tests on the per-seed last-10 % means, Holm–Bonferroni corrected over all
 pairs of the experiment at family-wise α = 0.05.  An equivalence class is a
 maximal run of consecutive methods (in sorted order) no two of which differ
-significantly, as in the document's tables.
+significantly, as in the paper's tables.
 
 Seeds: seed ``k`` of a table is ``base_seed + k``; the same seed gives the
 same task layout under every method (common random numbers).
@@ -37,7 +40,7 @@ from .methods import TABLE_METHODS, MethodSpec, get_method
 ALPHA = 0.05
 TEST_NAME = "two-sided Mann-Whitney U, Holm-Bonferroni corrected, alpha=0.05"
 
-#: Document Tables 1–4 (last column "Mean", at time 200 000).
+#: The paper's Tables 1–4 (last column "Mean", at time 200 000).
 DOCUMENT_TABLES: dict[str, dict[str, float]] = {
     "static": {
         "Random": 6139.72, "ComplexR": 3739.18, "SimpleR": 3641.62, "ComplexP": 3476.67,
@@ -56,7 +59,7 @@ DOCUMENT_TABLES: dict[str, dict[str, float]] = {
     },
     "unreliable": {"Exclusive": 7652.40, "Auction": 7334.31, "ComplexP": 5625.17},
 }
-#: Methods of each document table (the default for ``bounty table``).
+#: Methods of each of the paper's tables (the default for ``bounty table``).
 DOCUMENT_METHODS: dict[str, tuple[str, ...]] = {
     "static": TABLE_METHODS,
     "dynamic-agents": TABLE_METHODS,
@@ -252,6 +255,25 @@ def equivalence_classes(stats: Sequence[MethodStats], alpha: float = ALPHA
     return order, classes, pv
 
 
+def separable(seeds: int, methods: int, alpha: float = ALPHA) -> tuple[bool, int]:
+    """Whether the Holm-corrected pairwise tests can separate any two of ``methods`` methods
+    with ``seeds`` runs each, and the fewest seeds that can.
+
+    The two-sided Mann–Whitney U test of two samples of n can give no p-value below
+    2 / C(2n, n) (every run of one method below every run of the other); Holm's first
+    threshold over K = m (m - 1) / 2 pairs is alpha / K. Below that, every method lands in
+    one equivalence class whatever the data."""
+    import math
+
+    pairs = max(1, methods * (methods - 1) // 2)
+
+    def p_min(n):
+        return 2.0 / math.comb(2 * n, n)
+
+    needed = next(n for n in range(2, 1000) if p_min(n) <= alpha / pairs)
+    return seeds >= needed, needed
+
+
 def table_rows(stats: Sequence[MethodStats]) -> dict[str, Any]:
     order, classes, _pv = equivalence_classes(stats)
     exp = order[0].experiment if order else ""
@@ -262,13 +284,19 @@ def table_rows(stats: Sequence[MethodStats]) -> dict[str, Any]:
         row["classes"] = [k for k, c in enumerate(classes) if i in c]
         row["document_mean"] = doc.get(s.method)
         rows.append(row)
+    seeds = min((len(s.last10_runs) for s in order), default=0)
+    ok, needed = separable(seeds, len(order))
+    power = None if ok else (f"with {seeds} seeds per method the tests cannot separate any two "
+                             f"of the {len(order)} methods after the Holm correction (the "
+                             f"smallest p-value {seeds} seeds allow is above the corrected "
+                             f"threshold): use at least {needed} seeds")
     return {"experiment": exp, "test": TEST_NAME, "rows": rows,
-            "classes": [[order[i].method for i in c] for c in classes]}
+            "classes": [[order[i].method for i in c] for c in classes], "power": power}
 
 
 def format_table(stats: Sequence[MethodStats]) -> str:
-    """The document-style text table of one experiment (worst first, as in
-    the document)."""
+    """The paper-style text table of one experiment (worst first, as in
+    the paper)."""
     t = table_rows(stats)
     rows = list(reversed(t["rows"]))
     ncls = len(t["classes"])
@@ -284,6 +312,8 @@ def format_table(stats: Sequence[MethodStats]) -> str:
         doc = f"{r['document_mean']:9.2f}" if r["document_mean"] is not None else f"{'':>9}"
         lines.append(f"{marks:<{max(7, 2 * ncls)}} {r['method']:<16} {r['last10_total_bounty']:9.2f} "
                      f"{r['std']:7.2f} {r['mean_total_bounty']:9.2f} {r['final_total_bounty']:9.2f} {doc}")
+    if t["power"]:
+        lines.append(f"note: {t['power']}")
     return "\n".join(lines)
 
 
@@ -330,7 +360,7 @@ def summarise_runs(method: str, experiment: str, *, steps: int, seeds: int, base
 
 
 def document_methods(experiments: Iterable[str]) -> list[str]:
-    """Union of the methods of the document's tables for these experiments."""
+    """Union of the methods of the paper's tables for these experiments."""
     out: list[str] = []
     for e in experiments:
         for m in DOCUMENT_METHODS.get(e, TABLE_METHODS):

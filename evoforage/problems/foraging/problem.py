@@ -69,7 +69,7 @@ PRESETS: dict[str, dict] = {
     # the Quickstart: a few minutes, enough to see fitness rise
     "quick": {"gp": {"population": 100, "generations": 20}, "teams": {"shuffles": 1, "episodes": 2},
               "steps": 3000, "robots": 20},
-    # the document's parameters
+    # the foraging report's parameters
     "paper": {"gp": {}, "teams": {}, "steps": None, "robots": None},
 }
 
@@ -110,6 +110,9 @@ def resolve_experiment(experiment_file: str | None = None, *, morphology: str | 
         rel = Path(experiment_file).parent / file_data.morphology
         morph_spec = str(rel) if rel.exists() else file_data.morphology
     morph = load_morphology(morph_spec)
+    if not morph.has("pickup"):
+        raise ConfigError(morph.name, None, "sensors", "the morphology has no pickup sensor: "
+                          "its robots can collect nothing, so every fitness would be 0")
     task_spec = task or file_data.task or "small"
     if isinstance(task_spec, dict):
         task_cfg = validate(TaskConfig, task_spec, loaded, prefix=("task",))
