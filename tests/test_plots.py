@@ -260,25 +260,26 @@ def _wide_tree(depth):
     return f"IF_WheelDriveFromBearing({child}, {child}, {child})"
 
 
-def test_tree_is_readable_at_a_bounded_size(tmp_path):
+@pytest.mark.parametrize("depth, nodes, max_px", [(4, 121, (1400, 1100)),
+                                                   (5, 364, (1450, 1400))])
+def test_tree_is_readable_at_a_bounded_size(tmp_path, depth, nodes, max_px):
     db = tmp_path / "tree.db"
-    tree = _wide_tree(4)  # 121 nodes, 81 leaves
     with RunStore(db) as store:
         _write_run(store, "foraging", {"morphology": "3U", "task": "small"},
-                   _foraging_config("3U", "small"), 1, lambda g: 1.0, tree=tree)
+                   _foraging_config("3U", "small"), 1, lambda g: 1.0, tree=_wide_tree(depth))
     fig = plots.best_tree(open_db(db), 1)
     w, h = _pixels(fig)
-    assert w <= 1400 and h <= 1100  # was 3168 px wide for a 60-leaf tree
+    assert w <= max_px[0] and h <= max_px[1]  # was 3168 px wide for a 60-leaf tree
     fig.canvas.draw()
     boxes = [t.get_window_extent() for t in fig.axes[0].texts]
-    assert len(boxes) == 121 + 3  # every node, the title and the colour key
-    node_boxes = boxes[:121]
+    assert len(boxes) == nodes + 3  # every node, the title and the colour key
+    node_boxes = boxes[:nodes]
     assert all(b.x0 >= 0 and b.x1 <= fig.bbox.x1 and b.y0 >= 0 and b.y1 <= fig.bbox.y1
                for b in boxes)
     overlapping = [(i, j) for i in range(len(node_boxes)) for j in range(i)
                    if node_boxes[i].overlaps(node_boxes[j])]
     assert not overlapping
-    assert "121 nodes" in fig.axes[0].texts[-3].get_text()
+    assert f"{nodes} nodes" in fig.axes[0].texts[-3].get_text()
 
 
 def test_tree_of_a_per_agent_policy_draws_every_tree(tmp_path):

@@ -477,7 +477,12 @@ def _parse_tree(text: str):
 
 
 LINES_PER_COLUMN = 48
-"""An indented tree longer than this is laid out in several columns, side by side."""
+"""An indented tree longer than this is laid out in several columns, side by side ..."""
+MAX_TREE_COLUMNS = 4
+"""... at most this many; longer columns then, in smaller type (down to 60 %) up to
+:data:`MAX_TREE_LINES` lines each, so the figure stays within about 12 x 12 inches up to
+``4 x 106`` nodes (beyond the largest trees of the default depth limit seen in practice)."""
+MAX_TREE_LINES = 64
 LINE_HEIGHT = 0.17  # inches, for 7.5 pt type
 CHAR_WIDTH = 0.063  # inches per character of 7.5 pt DejaVu Sans Mono
 INDENT = 0.22  # inches per level
@@ -486,8 +491,8 @@ INDENT = 0.22  # inches per level
 def best_tree(conn, run_id: int):
     """The run's best tree (each tree of a per-agent policy in turn), one node per line,
     children indented under their parent and joined to it, like a directory listing: labels
-    never overlap, and a long tree continues in a further column, so the figure stays about a
-    page wide whatever the tree's shape."""
+    never overlap, and a long tree continues in further columns (see :data:`MAX_TREE_COLUMNS`),
+    so the figure stays about a page in size whatever the tree's shape."""
     text, fitness = data.best_tree(conn, run_id)
     trees = json.loads(text) if text.startswith("[") else [text]
     nodes, parents, headers = [], [], []
@@ -506,13 +511,15 @@ def best_tree(conn, run_id: int):
     for i, p in enumerate(parents):
         if p is not None:
             children[p].append(i)
-    columns = math.ceil(len(nodes) / LINES_PER_COLUMN)
+    columns = min(math.ceil(len(nodes) / LINES_PER_COLUMN), MAX_TREE_COLUMNS)
     per_column = math.ceil(len(nodes) / columns)
+    scale = min(1.0, max(0.6, MAX_TREE_LINES / per_column))
+    line, indent, char = LINE_HEIGHT * scale, INDENT * scale, CHAR_WIDTH * scale
     col_of = [i // per_column for i in range(len(nodes))]
     row_of = [i % per_column for i in range(len(nodes))]
-    col_width = max(d * INDENT + (len(lab) + 2) * CHAR_WIDTH for lab, d in nodes) + 0.3
+    col_width = max(d * indent + (len(lab) + 2) * char for lab, d in nodes) + 0.3
     width, top = max(columns * col_width + 0.3, 4.2), 0.62
-    height = top + per_column * LINE_HEIGHT + 0.2
+    height = top + per_column * line + 0.2
     fig = plt.figure(figsize=(width, height))
     ax = fig.add_axes((0, 0, 1, 1))
     ax.set_xlim(0, width)
@@ -521,24 +528,25 @@ def best_tree(conn, run_id: int):
 
     def xy(i):
         return (0.2 + col_of[i] * col_width + nodes[i][1] * INDENT,
-                top + (row_of[i] + 0.5) * LINE_HEIGHT)
+                top + (row_of[i] + 0.5) * line)
 
     for child, parent in enumerate(parents):
         if parent is None:
             continue
-        px = xy(parent)[0] + 0.08
+        px = xy(parent)[0] + 0.08 * scale
         cx, cy = xy(child)
         for col in range(col_of[parent], col_of[child] + 1):
             x = px + (col - col_of[parent]) * col_width
-            y0 = xy(parent)[1] + 0.3 * LINE_HEIGHT if col == col_of[parent] else top
-            y1 = cy if col == col_of[child] else top + per_column * LINE_HEIGHT
+            y0 = xy(parent)[1] + 0.3 * line if col == col_of[parent] else top
+            y1 = cy if col == col_of[child] else top + per_column * line
             ax.plot([x, x], [y0, y1], color="#9a9a9a", lw=0.7, solid_capstyle="butt")
-        ax.plot([cx - INDENT + 0.08, cx - 0.02], [cy, cy], color="#9a9a9a", lw=0.7)
+        ax.plot([cx - indent + 0.08 * scale, cx - 0.02], [cy, cy], color="#9a9a9a", lw=0.7)
     for i, (label, _) in enumerate(nodes):
         x, y = xy(i)
         leaf = not children[i]
         header = i in headers
-        ax.text(x, y, label, ha="left", va="center", family="DejaVu Sans Mono", fontsize=7.5,
+        ax.text(x, y, label, ha="left", va="center", family="DejaVu Sans Mono",
+                fontsize=7.5 * scale,
                 fontweight="bold" if header else "normal",
                 bbox=None if header else dict(boxstyle="round,pad=0.18", lw=0.4, ec="#666666",
                                               fc="#cfe8d5" if leaf else "#dbe7f3"))
