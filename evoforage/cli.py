@@ -268,10 +268,12 @@ def cmd_show(args) -> int:
         raise StoreError(f"run {args.run_id} has no evaluated individual")
     trees = plugin.stored_trees(exp, best["tree"], f"run {args.run_id}: table individuals: "
                                 f"generation {best['generation']} #{best['idx']}")
+    readable = plugin.describe_trees(exp, trees)
     if args.json:
         print_json({"run_id": args.run_id, "problem": run["problem"], "labels": run["labels"],
                     "generation": best["generation"], "index": best["idx"],
-                    "fitness": best["fitness"], "trees": [str(t) for t in trees]})
+                    "fitness": best["fitness"], "trees": [str(t) for t in trees],
+                    "formulas": readable})
         return 0
     print(f"run {args.run_id} ({run['problem']}, {' '.join(run['labels'].values())}): "
           f"best individual, generation {best['generation']} #{best['idx']}, "
@@ -279,6 +281,8 @@ def cmd_show(args) -> int:
     for k, tree in enumerate(trees):
         if len(trees) > 1:
             print(f"tree {k}:")
+        if readable:
+            print(f"  = {readable[k]}")
         print(pretty_tree(str(tree)))
     return 0
 

@@ -149,6 +149,11 @@ class ProblemPlugin:
             trees.append(tree)
         return trees
 
+    def describe_trees(self, experiment: ExperimentBase, trees: list) -> list[str] | None:
+        """A readable form of each of an individual's trees for ``show`` (a formula, say);
+        ``None`` where the tree itself is the readable form."""
+        return None
+
     # ---------------------------------------------------------------- studies, commands
     def load_study(self, loaded: LoadedYaml) -> tuple[str, list[ExperimentBase]]:
         """A study file: the default is a list of settings crossed with seeds::

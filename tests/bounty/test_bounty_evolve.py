@@ -29,6 +29,10 @@ def test_smoke_bounty_evolution_and_replay(tmp_path, capsys):
     assert main(["replay", str(out["run_id"]), "--db", str(db), "--json"]) == 0
     again = json.loads(capsys.readouterr().out)
     assert again["replayed_fitness"] == again["recorded_fitness"]
+    assert main(["show", str(out["run_id"]), "--db", str(db), "--json"]) == 0
+    shown = json.loads(capsys.readouterr().out)
+    from evoforage.problems.bounty.formula import simplify
+    assert shown["formulas"] == [simplify(t) for t in shown["trees"]]
     assert main(["bounty", "run", "--method", f"run:{out['run_id']}", "--db", str(db),
                  "--steps", "2000", "--json"]) == 0
     replay = json.loads(capsys.readouterr().out)

@@ -68,6 +68,11 @@ class BountyPlugin(ProblemPlugin):
                 result["mean_total_bounty"], "earned": result["earned"],
                 "completions": result["completions"]}
 
+    def describe_trees(self, exp: BountyExperiment, trees: list) -> list[str]:
+        from evoforage.problems.bounty.formula import simplify
+
+        return [simplify(str(t)) for t in trees]
+
     def register_commands(self, subparsers) -> None:
         from evoforage.problems.bounty.cli import register
 
