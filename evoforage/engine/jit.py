@@ -70,7 +70,7 @@ def _fingerprint(func: types.FunctionType, bound: dict, seen: set, h) -> None:
 
 
 def specialise(template: types.FunctionType, name: str, refcounts: bool = True,
-               **bindings) -> CPUDispatcher:
+               njit_options: dict | None = None, **bindings) -> CPUDispatcher:
     """``@njit(cache=True, nogil=True)`` of ``template`` with ``bindings`` as its globals.
 
     ``refcounts=False`` compiles without numba's reference counting (the function may then
@@ -81,11 +81,13 @@ def specialise(template: types.FunctionType, name: str, refcounts: bool = True,
     ``name`` (an identifier, kept as the dispatcher's ``specialised_name``) tells the
     specialisations of one template apart; the dispatcher's ``fingerprint`` attribute
     identifies its sources, so a kernel specialised with this one as a binding is recompiled
-    when they change.
+    when they change. ``njit_options``: further options of ``njit`` (e.g.
+    ``{"error_model": "numpy"}``).
     """
     if not name.isidentifier():
         raise ValueError(f"{name!r} is not an identifier")
-    h = hashlib.sha256(f"{name} {refcounts}".encode())
+    extra = dict(njit_options or {})
+    h = hashlib.sha256(f"{name} {refcounts} {sorted(extra.items())}".encode())
     _fingerprint(template, bindings, set(), h)
     fingerprint = h.hexdigest()[:12]
     namespace = dict(template.__globals__)
@@ -96,7 +98,7 @@ def specialise(template: types.FunctionType, name: str, refcounts: bool = True,
     func.__qualname__ = f"{template.__name__}_{name}_{fingerprint}"
     func.__module__ = template.__module__
     func.__doc__ = template.__doc__
-    options = {} if refcounts else {"_nrt": False}
+    options = extra if refcounts else {**extra, "_nrt": False}
     dispatcher = njit(cache=True, nogil=True, **options)(func)
     dispatcher.fingerprint = fingerprint
     dispatcher.specialised_name = name

@@ -12,12 +12,15 @@ from __future__ import annotations
 import numpy as np
 
 from .config import AntsTask
-from .prng import SplitMix64, seed_state
-from .world import EVAPORATION_MODES, NEIGHBOURS, RESCALE_BELOW
+from .prng import _UNIT, SplitMix64, seed_state
+from .world import EVAPORATION_MODES, NEIGHBOURS, RESCALE_BELOW, ant_tree
 
 
 class ReferenceWorld:
-    """Same interface as :class:`.world.AntWorld` (``reset``, ``run`` and the views).
+    """Same interface as :class:`.world.AntWorld` (``reset``, ``run`` and the views);
+    ``tree`` (text or parsed) moves the ants by that tree of ``primitives/ants.py``, run as
+    the engine's Python closure (:func:`evoforage.engine.trees.compile_tree`) instead of the
+    climb rule.
 
     Ants keep their identity here; the views list them as the compiled world does, released
     ants first in the order they acted in the last step. ``evaporation="scaled"`` is the
@@ -25,9 +28,19 @@ class ReferenceWorld:
     ``sweep`` and ``lazy`` are the demo's rule, which is all this world does for either.
     """
 
-    def __init__(self, task: AntsTask, evaporation: str = "sweep"):
+    def __init__(self, task: AntsTask, evaporation: str = "sweep", tree=None):
         if evaporation not in EVAPORATION_MODES:
             raise ValueError(f"unknown evaporation mode {evaporation!r}")
+        self.tree = None
+        if tree is not None:  # the evolved move, as the engine's Python closure of the tree
+            from evoforage.engine.trees import compile_tree
+            from primitives.ants import MoveSenses, build_pset, needs_other_tie
+
+            self.senses = MoveSenses()
+            pset = build_pset(self.senses)
+            self.tree = ant_tree(str(tree) if not isinstance(tree, str) else tree, pset)
+            self.tree_function = compile_tree(self.tree, pset)
+            self.needs_other = needs_other_tie(self.tree)
         self.scaled = evaporation == "scaled" and task.evaporation != 1.0
         self.task = task
         self.w, self.h = task.width, task.height
@@ -94,6 +107,62 @@ class ReferenceWorld:
                 return x + dx, y + dy
         return ties[k] if ties else (x, y)
 
+    def _best(self, grid, x: int, y: int) -> tuple[float, list]:
+        """The highest value among free neighbours (-1 if none) and those holding it."""
+        best, ties = -1.0, []
+        for dx, dy in NEIGHBOURS:
+            nx, ny = x + dx, y + dy
+            if not self._free(nx, ny):
+                continue
+            m = grid[ny][nx]
+            if m > best:
+                best, ties = m, [(dx, dy)]
+            elif m == best:
+                ties.append((dx, dy))
+        return best, ties
+
+    def _tree_move(self, carrying: bool, x: int, y: int, last) -> tuple[int, int]:
+        """The tree's move: the ant's sense record (``primitives/ants.py``), with the move's
+        draws taken in the record's order, then the tree; a blocked target keeps the ant."""
+        from primitives import ants as P
+
+        rng, t = self.rng, self.task
+        grids = (self.food_grid, self.nest_grid)
+        follow = 1 if carrying else 0
+        rec = np.zeros(P.RECORD_COLUMNS)
+        found = [self._best(grid, x, y) for grid in grids]
+        for g, (best, _) in enumerate(found):
+            rec[P.BEST + g] = best * self.scale if best > -1.0 else -1.0
+            rec[P.HERE + g] = grids[g][y][x] * self.scale
+
+        def chosen(ties):
+            k = rng.bounded(max(len(ties), 1))
+            return P.move_code(*ties[k]) if ties else P.STAY
+
+        rec[P.ARGMAX + follow] = chosen(found[follow][1])
+        u = rng.next_u64()
+        r = rng.bounded(9)
+        rec[P.ARGMAX + 1 - follow] = chosen(found[1 - follow][1]) if self.needs_other else P.STAY
+        moved = last is not None
+        heading = P.move_code(x - last[0], y - last[1]) if moved else P.STAY
+        frame = max(int(P.RING_OF_MOVE[heading]), 0)
+        for g, grid in enumerate(grids):
+            for k in range(8):
+                dx, dy = P.RING[(frame + k) % 8]
+                free = self._free(x + dx, y + dy)
+                rec[P.REL_VALUES + 8 * g + k] = grid[y + dy][x + dx] * self.scale if free else -1.0
+        for h in range(9):
+            rec[P.FREE + h] = float(self._free(x + h % 3 - 1, y + h // 3 - 1))
+        rec[P.CARRYING], rec[P.MOVED] = float(carrying), float(moved)
+        rec[P.STRAIGHT], rec[P.RANDOM_STEP] = heading, r
+        rec[P.UNIFORM] = (u >> 11) * _UNIT
+        rec[P.MOMENTUM], rec[P.RANDOM_ACTION] = t.momentum, t.random_action
+        rec[P.FRAME], rec[P.FOLLOW] = frame, follow
+        self.senses.record = rec
+        move = int(self.tree_function())
+        tx, ty = x + move % 3 - 1, y + move // 3 - 1
+        return (tx, ty) if self._free(tx, ty) else (x, y)
+
     def step(self) -> None:
         t, rng = self.task, self.rng
         if len(self.order) < t.ants:
@@ -111,8 +180,11 @@ class ReferenceWorld:
             elif t.pheromones == "two":
                 self._deposit(self.nest_grid, x, y, reward)
             self.reward[a] = 0.0
-            target = self._move(self.nest_grid if carrying else self.food_grid, x, y,
-                                self.last[a])
+            if self.tree is None:
+                target = self._move(self.nest_grid if carrying else self.food_grid, x, y,
+                                    self.last[a])
+            else:
+                target = self._tree_move(carrying, x, y, self.last[a])
             self.last[a] = (x, y)
             self.xy[a] = target
             if carrying and target == tuple(t.nest):
@@ -196,7 +268,7 @@ class ReferenceWorld:
 def reference_from(world) -> ReferenceWorld:
     """A reference world in the exact state of a compiled :class:`.world.AntWorld`, to hold the
     two equal from any point of an episode (e.g. once trails have formed)."""
-    ref = ReferenceWorld(world.task, EVAPORATION_MODES[world.evaporation_mode])
+    ref = ReferenceWorld(world.task, EVAPORATION_MODES[world.evaporation_mode], world.tree)
     ref.food_grid = world.stored_grid("to_food").tolist()
     ref.nest_grid = world.stored_grid("to_nest").tolist()
     ref.scale = float(world.scale)

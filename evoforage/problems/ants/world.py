@@ -57,9 +57,13 @@ the demo, is held equal to this one in tests):
   demo's to rounding, but not bit for bit, so runs part ways from the demo's after a while
   (with the same statistics). The pure-Python reference has the same mode, held equal.
 
-Move selection is a separate kernel chosen by ``policy`` (only ``POLICY_CLIMB`` so far), so a
-different policy (an evolved one) can replace the hand-coded "climb the other pheromone" rule
-without touching the schedule, deposits or sites.
+Move selection is a separate kernel chosen by ``policy``: ``climb``, the hand-coded "climb the
+other pheromone" rule above, or ``tree``, a GP tree of ``primitives/ants.py`` run by the
+engine's numba interpreter (:func:`tree_move`: the ant's sense record, then the tree), which
+replaces the move without touching the schedule, deposits or sites. The tree's draws are
+taken as the climb takes its own (see ``primitives/ants.py``), so the climb written as a tree
+(``CLIMB_TREE``) moves bit for bit as ``climb`` does. ``run_steps`` is assembled with
+:func:`evoforage.engine.jit.specialise`, so it is recompiled when the primitive set changes.
 """
 
 from __future__ import annotations
@@ -67,15 +71,23 @@ from __future__ import annotations
 import numpy as np
 from numba import njit
 
+from evoforage.engine.jit import specialise
+from primitives.ants import (
+    ARGMAX, BEST, CARRYING, CLIMB_TREE, FOLLOW, FRAME, FREE, HERE, INTERPRETER, MOMENTUM,
+    MOVE_OF_RING, MOVED, RANDOM_ACTION, RANDOM_STEP, RECORD_COLUMNS, REL_VALUES, RING_OF_MOVE,
+    STRAIGHT, UNIFORM, build_pset, needs_other_tie,
+)
+
 from .config import AntsTask
-from .prng import bernoulli, bounded, seed_state
+from .prng import bernoulli, bounded, next_u64, seed_state
 
 TO_FOOD, TO_NEST = 0, 1
 EVAPORATION_MODES = ("sweep", "lazy", "scaled")
 #: scaled evaporation folds its factor back into the grids once it falls below this
 RESCALE_BELOW = 1e-100
 POLICY_CLIMB = 0
-POLICIES = {"climb": POLICY_CLIMB}
+POLICY_TREE = 1
+POLICIES = {"climb": POLICY_CLIMB, "tree": POLICY_TREE}
 
 #: the 8 neighbours in scan order, (dx, dy); the reference world uses the same order
 NEIGHBOURS = ((-1, -1), (0, -1), (1, -1), (-1, 0), (1, 0), (-1, 1), (0, 1), (1, 1))
@@ -190,6 +202,86 @@ def _climb(pher, g, p, heading, offsets, value_offsets, moves, momentum, random_
     return p + offsets[d], d + (d >= STAY), state  # neighbour d is heading d (d < 4), d + 1
 
 
+#: ring index of "ahead" for each heading code: the last move's, up (0) before the first
+#: move or after staying
+FRAME_OF_HEADING = np.zeros(16, dtype=np.int64)
+FRAME_OF_HEADING[:9] = np.maximum(RING_OF_MOVE, 0)
+_UNIT = 1.0 / 9007199254740992.0  # 2**-53, as in .prng.bernoulli
+
+
+def _tree_move_template(pher, g, p, heading, value_offsets, moves, momentum, random_action,
+                        scale, state, prog, record, out, agent_program, active, uniforms,
+                        needs_other):
+    """An evolved tree's move for an ant on cell ``p`` following pheromone ``g``: fill the
+    ant's sense record (``primitives/ants.py``; values are multiplied by ``scale``, so the
+    tree sees the pheromone itself in every evaporation mode), taking the move's draws as
+    :func:`_climb` takes its three (plus the other pheromone's tie when ``needs_other``), run
+    the tree (``kernel``, the interpreter, bound by :func:`specialise`) and step as it says:
+    onto a blocked cell it stays. Returns ``(target cell, heading, new_state)``."""
+    rec = record[0, 0]
+    base = _U2 * p
+    ties0, ties1 = 0, 0
+    for c in range(2):
+        gi = np.uint64(c)
+        b = -1.0
+        for d in range(8):
+            m = pher[base + gi + value_offsets[d]]
+            b = m if m > b else b
+        t = 0
+        for d in range(8):
+            t |= np.int64(pher[base + gi + value_offsets[d]] == b) << d
+        rec[BEST + c] = b * scale if b > -1.0 else -1.0
+        rec[HERE + c] = pher[base + gi] * scale
+        if c == 0:
+            ties0 = t
+        else:
+            ties1 = t
+    follow_ties = ties1 if g == _U1 else ties0
+    other_ties = ties0 if g == _U1 else ties1
+    count = TIE_COUNT[follow_ties]
+    k, state = bounded(count + (count == 0), state)
+    d = TIE_SELECT[follow_ties, k]
+    best_follow = STAY if count == 0 else d + (d >= STAY)
+    u, state = next_u64(state)
+    r, state = bounded(9, state)
+    best_other = STAY
+    if needs_other:
+        count = TIE_COUNT[other_ties]
+        k, state = bounded(count + (count == 0), state)
+        d = TIE_SELECT[other_ties, k]
+        best_other = STAY if count == 0 else d + (d >= STAY)
+    rec[ARGMAX + np.int64(g)] = best_follow
+    rec[ARGMAX + 1 - np.int64(g)] = best_other
+    frame = FRAME_OF_HEADING[heading]
+    for c in range(2):
+        gi = np.uint64(c)
+        for k8 in range(8):
+            m = pher[base + gi + _U2 * moves[MOVE_OF_RING[(frame + k8) % 8]]]
+            rec[REL_VALUES + 8 * c + k8] = m * scale if m >= 0.0 else -1.0
+    for h in range(9):
+        rec[FREE + h] = 1.0 if pher[_U2 * (p + moves[h])] >= 0.0 else 0.0
+    moved = heading != NO_HEADING
+    rec[CARRYING] = 1.0 if g == _U1 else 0.0
+    rec[MOVED] = 1.0 if moved else 0.0
+    rec[STRAIGHT] = heading if moved else STAY
+    rec[RANDOM_STEP] = r
+    rec[UNIFORM] = np.float64(np.int64(u >> np.uint64(11))) * _UNIT
+    rec[MOMENTUM] = momentum
+    rec[RANDOM_ACTION] = random_action
+    rec[FRAME] = frame
+    rec[FOLLOW] = np.float64(g)
+    kernel(prog, agent_program, record, active, uniforms, 0, out)
+    move = np.int64(out[0, 0])
+    target = p + moves[move]
+    if pher[_U2 * target] >= 0.0:
+        return target, move, state
+    return p, STAY, state
+
+
+tree_move = specialise(_tree_move_template, "ant_tree_move", kernel=INTERPRETER.kernel,
+                       njit_options={"error_model": "numpy"})
+
+
 _VALUE_SHIFT = _BLOCK_SHIFT + 1
 _BLOCK_VALUES = 1 << _VALUE_SHIFT
 
@@ -216,19 +308,19 @@ def sync_blocks(pher, stamps, dirty, clock, evaporation):
             _catch_up(pher, stamps, dirty, b, clock, evaporation)
 
 
-# error_model="numpy": no ZeroDivisionError paths (the modulo in ``bounded`` never sees 0),
-# which would keep numba from pruning reference counting out of the ant loop
-@njit(cache=True, error_model="numpy")
-def run_steps(pher, dirty, stamps, clock, scale, mode, ants, n_active, steps, wp, offsets,
-              moves, nest, food, reward, cut, diag, evaporation, momentum, random_action,
-              one_pheromone, policy, rng_state, delivered, curve):
+def _run_steps_template(pher, dirty, stamps, clock, scale, mode, ants, n_active, steps, wp,
+                        offsets, moves, nest, food, reward, cut, diag, evaporation, momentum,
+                        random_action, one_pheromone, policy, program, needs_other, rng_state,
+                        delivered, curve):
     """Advance ``steps`` steps in place. Returns ``(n_active, delivered, clock, scale,
     rng_state)``;
     ``curve[t]`` is the total delivered after the t-th of these steps.
 
     ``pher``: interleaved padded grids; ``dirty``: per block of cells, whether a deposit ever
     left a value > 0 in it; ``ants``: packed records, the first ``n_active`` released;
-    ``offsets``/``moves``: int64 cell offsets of :data:`NEIGHBOURS` and of the 9 moves.
+    ``offsets``/``moves``: int64 cell offsets of :data:`NEIGHBOURS` and of the 9 moves;
+    ``policy``: :data:`POLICY_CLIMB` or :data:`POLICY_TREE`, whose tree is ``program`` (the
+    interpreter's packed programs; ``needs_other``: whether it takes the fourth draw).
     Evaporation (``mode``, the index in :data:`EVAPORATION_MODES`): sweep multiplies the
     dirty blocks after each step; lazy counts steps on ``clock`` and brings each block of an
     ant's 3 x 3 neighbourhood up to it (``stamps``: the evaporations each block has had) just
@@ -253,6 +345,11 @@ def run_steps(pher, dirty, stamps, clock, scale, mode, ants, n_active, steps, wp
     lazy = mode == 1 and evaporation != 1.0
     scaled = mode == 2 and evaporation != 1.0
     n_blocks = dirty.shape[0]
+    record = np.zeros((1, 1, RECORD_COLUMNS))
+    out = np.zeros((1, 1))
+    agent_program = np.zeros(1, np.int64)
+    active = np.ones(1, np.bool_)
+    uniforms = np.zeros(0)
     for t in range(steps):
         if n_active < n_ants:
             n_active += 1
@@ -289,6 +386,11 @@ def run_steps(pher, dirty, stamps, clock, scale, mode, ants, n_active, steps, wp
                 target, new_heading, state = _climb(pher, follow, p, heading, cell_offsets,
                                                     value_offsets, cell_moves, momentum,
                                                     random_action, state)
+            else:
+                target, new_heading, state = tree_move(
+                    pher, follow, p, heading, value_offsets, cell_moves, momentum,
+                    random_action, scale, state, program, record, out, agent_program, active,
+                    uniforms, needs_other)
             flags = rec & _CARRY
             if carry:
                 if target == nest_cell:
@@ -318,6 +420,24 @@ def run_steps(pher, dirty, stamps, clock, scale, mode, ants, n_active, steps, wp
     return n_active, delivered, clock, scale, state
 
 
+# error_model="numpy": no ZeroDivisionError paths (the modulo in ``bounded`` never sees 0),
+# which would keep numba from pruning reference counting out of the ant loop
+run_steps = specialise(_run_steps_template, "ant_world", tree_move=tree_move,
+                       njit_options={"error_model": "numpy"})
+
+
+#: the primitive set trees are parsed against (its closures are not used here)
+_PSET = build_pset()
+
+
+def ant_tree(tree, pset=None):
+    """A tree of ``primitives/ants.py``: its text parsed (against ``pset``, default the
+    world's), or a parsed tree as it is."""
+    from evoforage.engine.trees import parse_tree
+
+    return parse_tree(tree, pset or _PSET) if isinstance(tree, str) else tree
+
+
 class AntWorld:
     """One episode of the ant world: state arrays plus the compiled step.
 
@@ -326,14 +446,24 @@ class AntWorld:
     Ant views (``ant_xy``, ``last_xy``, ``carrying``, ``rewarded``) list the ants in the order
     of their records: released ants first, in the order of the last step.
 
-    ``policy`` names the move kernel (:data:`POLICIES`); ``evaporation`` is one of
+    ``policy`` names the move kernel (:data:`POLICIES`): ``climb``, or ``tree`` with ``tree``
+    (its text, or a parsed tree of ``primitives/ants.py``); ``evaporation`` is one of
     :data:`EVAPORATION_MODES`: ``sweep`` (default) and ``lazy`` give the demo's values bit for
     bit, ``scaled`` equals them only to rounding (see the module notes).
     """
 
-    def __init__(self, task: AntsTask, policy: str = "climb", evaporation: str = "sweep"):
+    def __init__(self, task: AntsTask, policy: str = "climb", evaporation: str = "sweep",
+                 tree=None):
         if policy not in POLICIES:
             raise ValueError(f"unknown policy {policy!r} (known: {', '.join(POLICIES)})")
+        if (policy == "tree") != (tree is not None):
+            raise ValueError("policy 'tree' needs a tree, and only it takes one")
+        self.tree = None if tree is None else ant_tree(tree)
+        if self.tree is None:
+            self.program, self.needs_other = np.zeros((1, 4)), False
+        else:
+            self.program = INTERPRETER.compile_programs([self.tree], _PSET).packed
+            self.needs_other = needs_other_tie(self.tree)
         if evaporation not in EVAPORATION_MODES:
             raise ValueError(f"unknown evaporation mode {evaporation!r} "
                              f"(known: {', '.join(EVAPORATION_MODES)})")
@@ -382,7 +512,7 @@ class AntWorld:
             int(steps), self.wp, self.offsets,
             self.moves, self.nest_cell, self.food_cell, t.reward, t.cut_down, t.diagonal_factor,
             t.evaporation, t.momentum, t.random_action, t.pheromones == "one", self.policy,
-            self.rng_state, self.delivered, curve)
+            self.program, self.needs_other, self.rng_state, self.delivered, curve)
         self.rng_state = np.uint64(state)  # stays uint64, so one compiled signature
         self.step_count += int(steps)
         return curve
@@ -471,5 +601,5 @@ class AntWorld:
         return (self.ants & _REWARD) != 0
 
 
-__all__ = ["AntWorld", "NEIGHBOURS", "POLICIES", "POLICY_CLIMB", "TO_FOOD", "TO_NEST",
-           "run_steps"]
+__all__ = ["AntWorld", "CLIMB_TREE", "NEIGHBOURS", "POLICIES", "POLICY_CLIMB", "POLICY_TREE",
+           "TO_FOOD", "TO_NEST", "ant_tree", "run_steps", "tree_move"]
