@@ -1,5 +1,5 @@
 """Pheromone foraging as a plugin: MASON's ``antsforage`` ants on a grid, their simulation
-and benchmark (an evolved ant policy is yet to come)."""
+and benchmark, and GP-evolved ant moves (``evoforage evolve --problem ants``)."""
 
 from __future__ import annotations
 
@@ -7,12 +7,55 @@ import json
 
 from evoforage.argtypes import positive_int
 from evoforage.problems import ProblemPlugin
+from evoforage.problems.ants.problem import PRESETS, AntsExperiment, AntsProblem
 
 
 class AntsPlugin(ProblemPlugin):
     name = "ants"
-    summary = "two-pheromone ant foraging on a grid (MASON's antsforage demo)"
+    summary = "two-pheromone ant foraging on a grid (MASON's antsforage demo), evolved moves"
+    experiment_model = AntsExperiment
+    presets = PRESETS
+    default_preset = "quick"
     label_names = ("task",)
+
+    def add_arguments(self, parser) -> None:
+        parser.add_argument("--task", metavar="TASK.yaml",
+                            help="the world: a task file or a shipped task (default, small, "
+                                 "one-pheromone); default: the preset's")
+        parser.add_argument("--steps", type=positive_int,
+                            help="horizon of each evaluation (default: the preset's)")
+        parser.add_argument("--seeds", type=positive_int,
+                            help="worlds per individual and generation (default: the preset's)")
+
+    def labels(self, exp: AntsExperiment) -> dict[str, str]:
+        return {"task": exp.task.name}
+
+    def title(self, exp: AntsExperiment) -> str:
+        return (f"ants: one evolved move for all {exp.task.ants} ants, task {exp.task.name}, "
+                f"food delivered in {exp.steps} steps, seed {exp.seed}")
+
+    def make_problem(self, exp: AntsExperiment) -> AntsProblem:
+        return AntsProblem(exp)
+
+    def replay(self, store, run_id: int, exp: AntsExperiment) -> dict:
+        """Re-run the run's best recorded evaluation (its tree, world and seed)."""
+        from evoforage.errors import StoreError
+        from evoforage.problems.ants.problem import evaluate_ants
+
+        best = store.best_evaluation(run_id)
+        if best is None:
+            raise StoreError(f"run {run_id} has no successful evaluation to replay")
+        tree = store.individuals(run_id, best["generation"]).get(best["members"][0])
+        if tree is None:
+            raise StoreError(f"run {run_id}: table evaluations: member {best['members'][0]} is "
+                             f"not an individual of generation {best['generation']}")
+        (parsed,) = self.stored_trees(exp, tree, f"run {run_id}: table individuals")
+        steps = int(best["metrics"].get("steps", exp.steps))
+        result = evaluate_ants({"tree": str(parsed), "task": exp.task.model_dump(mode="json"),
+                                "steps": steps, "seed": best["seed"]})
+        return {"run_id": run_id, "seed": best["seed"], "generation": best["generation"],
+                "tree": str(parsed), "steps": steps, "recorded_fitness": best["fitness"],
+                "replayed_fitness": float(result["delivered"]), **result}
 
     def register_commands(self, subparsers) -> None:
         from evoforage.problems.ants.cli import register

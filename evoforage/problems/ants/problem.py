@@ -1,0 +1,115 @@
+"""Evolving the ants' move with the typed GP engine.
+
+One tree of ``primitives/ants.py`` moves every ant (homogeneous); the deposit stays the demo's
+rule (a carrier lays to-food, a non-carrier to-nest), so evolution looks for a way to follow
+the pheromones, not for what to lay. An evaluation is one episode of the task's world from
+reset for ``steps`` steps; its fitness is the food delivered (higher is better). An
+individual's fitness is the mean over its ``seeds`` worlds; every individual of a generation
+meets the same worlds (seeds from :func:`evoforage.engine.rng.evaluation_seed`), so they are
+compared fairly.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+from pydantic import Field, field_validator
+
+from evoforage.engine.records import EvaluationRecord, GenerationRecords
+from evoforage.engine.rng import evaluation_seed
+from evoforage.errors import ConfigError
+from evoforage.problems import ExperimentBase
+from primitives.ants import build_pset
+
+from .config import AntsTask, load_task
+
+PRESETS = {
+    "smoke": {"task": "small", "steps": 400, "seeds": 1,
+              "gp": {"population": 10, "generations": 2, "max_depth": 6}},
+    "quick": {"task": "default", "steps": 2000, "seeds": 1,
+              "gp": {"population": 30, "generations": 8}},
+    "paper": {"task": "default", "steps": 10_000, "seeds": 2,
+              "gp": {"population": 200, "generations": 50}},
+}
+
+#: offsets of the world seeds in evaluation_seed's index (clear of the individuals' indices)
+WORLD_SEED_INDEX = 1_000_000
+
+
+class AntsExperiment(ExperimentBase):
+    """A resolved ants evolution, as stored in the run database (the task in full, so a run
+    replays without its task file)."""
+
+    task: AntsTask = Field(default_factory=AntsTask, description="the world: a task file, a "
+                           "shipped task's name (default, small, one-pheromone) or its fields")
+    steps: int = Field(2000, ge=1, le=1_000_000, description="horizon of each evaluation")
+    seeds: int = Field(1, ge=1, le=1000, description="worlds per individual and generation")
+
+    @field_validator("task", mode="before")
+    @classmethod
+    def _load(cls, value):
+        if isinstance(value, str):
+            try:
+                return load_task(value)
+            except (ConfigError, OSError) as err:
+                raise ValueError(str(err)) from None
+        return value
+
+
+class AntsProblem:
+    name = "ants"
+    direction = "max"
+
+    def __init__(self, experiment: AntsExperiment):
+        self.experiment = experiment
+        self.psets = [build_pset(max_depth=experiment.gp.max_depth)]
+        self.evaluate = evaluate_ants
+
+    def tasks_per_generation(self, population_size: int) -> int:
+        return population_size * self.experiment.seeds
+
+    def make_tasks(self, population, generation, rng) -> list[dict]:
+        exp = self.experiment
+        task = exp.task.model_dump(mode="json")
+        worlds = [evaluation_seed(exp.seed, generation, WORLD_SEED_INDEX + s)
+                  for s in range(exp.seeds)]
+        return [{"tree": ind.to_strings()[0], "task": task, "steps": exp.steps, "seed": seed,
+                 "members": [i]} for i, ind in enumerate(population) for seed in worlds]
+
+    def assign(self, population, tasks, outcomes) -> GenerationRecords:
+        scores: list[list[float]] = [[] for _ in population]
+        rows = []
+        for k, (task, out) in enumerate(zip(tasks, outcomes)):
+            i = task["members"][0]
+            if not out.ok:
+                rows.append(EvaluationRecord.failure(k, task["seed"], task["members"], out.error,
+                                                     out.attempts))
+                continue
+            res = out.value
+            scores[i].append(res["delivered"])
+            rows.append(EvaluationRecord(
+                k, task["seed"], tuple(task["members"]), fitness=float(res["delivered"]),
+                metrics={"steps": task["steps"], "task": task["task"]["name"],
+                         "first_delivery_step": res["first_delivery_step"],
+                         "carrying_at_end": res["carrying_at_end"]},
+                attempts=out.attempts, error=out.error))
+        for ind, values in zip(population, scores):
+            ind.fitness = float(np.mean(values)) if values else math.nan
+        return GenerationRecords(rows)
+
+
+def evaluate_ants(task: dict) -> dict:
+    """One episode with every ant moved by ``task["tree"]``; plain data in and out."""
+    from .world import AntWorld
+
+    world = AntWorld(AntsTask.model_validate(task["task"]), policy="tree", tree=task["tree"])
+    world.reset(int(task["seed"]))
+    curve = world.run(int(task["steps"]))
+    delivered = int(curve[-1])
+    return {"delivered": delivered,
+            "first_delivery_step": int(np.argmax(curve > 0)) + 1 if delivered else None,
+            "carrying_at_end": int(world.carrying.sum())}
+
+
+__all__ = ["AntsExperiment", "AntsProblem", "PRESETS", "evaluate_ants"]
