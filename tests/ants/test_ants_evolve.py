@@ -61,3 +61,34 @@ def test_the_climb_tree_scores_what_the_climb_delivers():
     got = evaluate_ants({"tree": CLIMB_TREE, "task": task.model_dump(mode="json"),
                          "steps": 400, "seed": 5})
     assert got["delivered"] == simulate(task, 400, [5])["final_delivered"][0] > 0
+
+
+def test_simulate_runs_a_tree_or_a_runs_best(tmp_path, capsys):
+    db = tmp_path / "t.db"
+    assert main(["evolve", "--problem", "ants", "--preset", "smoke", "--executor", "serial",
+                 "--db", str(db), "--quiet", "--json"]) == 0
+    best = json.loads(capsys.readouterr().out)["best_individual_fitness"]
+    # the run's best individual in its own training world (generation 1's) delivers what
+    # was recorded; on seeds of the CLI's own it runs like any tree
+    row = sqlite3.connect(db).execute(
+        "SELECT tree, generation FROM individuals ORDER BY fitness DESC, generation DESC, "
+        "idx LIMIT 1").fetchone()
+    world_seed = evaluation_seed(1, row[1], WORLD_SEED_INDEX)
+    assert main(["ants", "simulate", "small", "--steps", "400", "--seed", str(world_seed),
+                 "--tree", f"run:1@{db}", "--json"]) == 0
+    out = json.loads(capsys.readouterr().out)
+    assert out["policy"] == row[0] and out["final_delivered"] == [best]
+    assert main(["ants", "simulate", "small", "--steps", "400", "--seeds", "2", "--tree",
+                 CLIMB_TREE, "--json"]) == 0
+    as_tree = json.loads(capsys.readouterr().out)
+    assert main(["ants", "simulate", "small", "--steps", "400", "--seeds", "2", "--json"]) == 0
+    climb = json.loads(capsys.readouterr().out)
+    assert as_tree["final_delivered"] == climb["final_delivered"] and climb["policy"] == "climb"
+
+
+def test_simulate_refuses_a_bad_tree(tmp_path, capsys):
+    for tree, message in (("Argmax(Nowhere)", "unknown name"), ("run:1@/no/such.db", "no run"),
+                          ("run:x@/no/such.db", "whole-number run ID")):
+        assert main(["ants", "simulate", "--tree", tree]) == 2
+        err = capsys.readouterr().err
+        assert message in err and len(err.strip().splitlines()) == 1

@@ -62,6 +62,10 @@ def register(sub: Any) -> None:
     s.add_argument("--evaporation", default="sweep", metavar="{sweep,lazy,scaled}",
                    help="sweep (default) or lazy: the demo's arithmetic, the same results; "
                         "scaled: one global factor, faster, equal to the demo's only to rounding")
+    s.add_argument("--tree", default=None, metavar="TREE|run:ID[@DB]",
+                   help="move the ants by this tree of primitives/ants.py, or by the best "
+                        "individual of an ants run (database: $EVOFORAGE_DB or "
+                        "runs/evoforage.db); default: the hand-coded climb rule")
     s.add_argument("--json", action="store_true", help="print one JSON object")
     s.add_argument("--render", default=None, metavar="OUT.png|gif",
                    help="picture of the first seed's last step, or a GIF of its episode")
@@ -73,6 +77,39 @@ def register(sub: Any) -> None:
 def _fail(msg: str) -> int:
     print(f"evoforage ants: error: {msg}", file=sys.stderr)
     return 2
+
+
+def _tree_option(text: str):
+    """``--tree``: a tree's text, or ``run:ID[@DB]`` for the best individual of an ants run."""
+    import os
+
+    from evoforage.engine.trees import TreeParseError
+
+    from .world import ant_tree
+
+    if text.startswith("run:"):
+        from evoforage.store.db import RunStore, StoreError
+
+        run_text, _, db = text[4:].partition("@")
+        db = db or os.environ.get("EVOFORAGE_DB", "runs/evoforage.db")
+        if not run_text.isdigit():
+            raise _BadInput(f"--tree {text}: run:ID[@DB] needs a whole-number run ID")
+        run_id = int(run_text)
+        try:
+            if not Path(db).exists():
+                raise _BadInput(f"--tree {text}: no run database {db!r}")
+            with RunStore(db, read_only=True) as store:
+                run = store.run(run_id)
+                best = store.best_individual(run_id)
+        except (ValueError, StoreError) as err:
+            raise _BadInput(f"--tree {text}: {err}") from None
+        if run["problem"] != "ants" or best is None:
+            raise _BadInput(f"--tree {text}: not an ants run with an evaluated individual")
+        text = best["tree"]
+    try:
+        return ant_tree(text)
+    except TreeParseError as err:
+        raise _BadInput(f"--tree: {err}") from None
 
 
 def cmd_simulate(args: argparse.Namespace) -> int:
@@ -92,6 +129,7 @@ def cmd_simulate(args: argparse.Namespace) -> int:
                             f"(got {args.evaporation!r})")
         task = load_task(args.task)
         steps = task.steps if args.steps is None else _int_option(args.steps, "--steps", 1)
+        tree = None if args.tree is None else _tree_option(args.tree)
     except (ConfigError, _BadInput) as err:
         return _fail(str(err))
 
@@ -99,21 +137,24 @@ def cmd_simulate(args: argparse.Namespace) -> int:
     from .simulate import simulate
 
     result = simulate(task, steps, seeds, first_seed=first, keep_curves=plot is not None,
-                      evaporation=args.evaporation)
+                      evaporation=args.evaporation, tree=tree)
     try:
         if plot is not None:
-            plot_delivery({f"{task.name} ({task.pheromones} pheromone"
-                           f"{'s' if task.pheromones == 'two' else ''})": result.pop("curves")},
-                          plot)
+            label = (f"{task.name} ({task.pheromones} pheromone"
+                     f"{'s' if task.pheromones == 'two' else ''}"
+                     f"{', evolved tree' if tree is not None else ''})")
+            plot_delivery({label: result.pop("curves")}, plot)
             result["plot"] = str(plot)
         if render is not None:
-            render_episode(task, result["seeds"][0], steps, render, args.evaporation)
+            render_episode(task, result["seeds"][0], steps, render, args.evaporation, tree)
             result["render"] = str(render)
     except OSError as err:
         return _fail(f"cannot write a picture: {err}")
     if args.json:
         print(json.dumps(result))
         return 0
+    if tree is not None:
+        print(f"tree: {result['policy']}")
     print(f"{task.name}: {task.ants} ants, {task.pheromones} pheromone(s), obstacles "
           f"{task.obstacles}, {args.evaporation} evaporation; {steps} steps x {seeds} seed(s) "
           f"from seed {first}")

@@ -78,9 +78,11 @@ def render_png(world, path: str | Path, title: str = "", decades: float = 6.0) -
 
 
 def render_gif(task: AntsTask, seed: int, steps: int, path: str | Path, frames: int = 50,
-               fps: int = 10, decades: float = 6.0, evaporation: str = "sweep") -> AntWorld:
-    """Run one episode from reset, drawing ``frames`` evenly spaced steps; returns the world."""
-    world = AntWorld(task, evaporation=evaporation)
+               fps: int = 10, decades: float = 6.0, evaporation: str = "sweep",
+               tree=None) -> AntWorld:
+    """Run one episode from reset, drawing ``frames`` evenly spaced steps; returns the world.
+    ``tree``: move the ants by this tree of ``primitives/ants.py`` instead of the climb."""
+    world = _world(task, evaporation, tree)
     world.reset(seed)
     marks = np.unique(np.linspace(0, steps, frames + 1).round().astype(int))[1:]
     fig, ax = plt.subplots(figsize=(5, 5), dpi=80)
@@ -94,13 +96,18 @@ def render_gif(task: AntsTask, seed: int, steps: int, path: str | Path, frames: 
     return world
 
 
+def _world(task: AntsTask, evaporation: str, tree) -> AntWorld:
+    return AntWorld(task, evaporation=evaporation, policy="climb" if tree is None else "tree",
+                    tree=tree)
+
+
 def render_episode(task: AntsTask, seed: int, steps: int, path: str | Path,
-                   evaporation: str = "sweep") -> AntWorld:
+                   evaporation: str = "sweep", tree=None) -> AntWorld:
     """A ``.gif`` of the episode or a picture (``.png`` or any other format matplotlib
-    writes) of its last step."""
+    writes) of its last step (``tree``: as in :func:`render_gif`)."""
     if Path(path).suffix.lower() == ".gif":
-        return render_gif(task, seed, steps, path, evaporation=evaporation)
-    world = AntWorld(task, evaporation=evaporation)
+        return render_gif(task, seed, steps, path, evaporation=evaporation, tree=tree)
+    world = _world(task, evaporation, tree)
     world.reset(seed)
     world.run(steps)
     render_png(world, path)

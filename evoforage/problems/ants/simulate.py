@@ -51,7 +51,8 @@ def _timed_run(world: AntWorld, steps: int) -> tuple[np.ndarray, float, float]:
 
 
 def simulate(task: AntsTask, steps: int | None = None, seeds: int | Sequence[int] = 1,
-             first_seed: int = 0, keep_curves: bool = False, evaporation: str = "sweep") -> dict:
+             first_seed: int = 0, keep_curves: bool = False, evaporation: str = "sweep",
+             tree=None) -> dict:
     """Run ``steps`` (default: the task's) from reset for each seed.
 
     Returns a JSON-ready dict: ``delivered`` at each step of :data:`CHECKPOINTS` within the
@@ -62,14 +63,16 @@ def simulate(task: AntsTask, steps: int | None = None, seeds: int | Sequence[int
     total run time, compilation excluded; ``cpu_...``: over this thread's CPU time). With ``keep_curves`` it also holds ``curves``, an
     ``(seeds, steps)`` int array of the total delivered after every step (not JSON).
     ``evaporation`` is the world's mode (:class:`.world.AntWorld`): ``sweep`` and ``lazy``
-    are the demo's arithmetic, ``scaled`` the faster deliberate variant.
+    are the demo's arithmetic, ``scaled`` the faster deliberate variant. ``tree`` (a tree of
+    ``primitives/ants.py``, e.g. an evolved one) moves the ants instead of the climb rule.
     """
     steps = int(task.steps if steps is None else steps)
     if steps < 1:
         raise ValueError(f"steps must be >= 1 (got {steps})")
     seeds = seed_list(seeds, first_seed)
     warm_up()
-    world = AntWorld(task, evaporation=evaporation)
+    world = AntWorld(task, evaporation=evaporation, policy="climb" if tree is None else "tree",
+                     tree=tree)
     curves = np.empty((len(seeds), steps), dtype=np.int64)
     wall = cpu = 0.0
     for i, seed in enumerate(seeds):
@@ -82,6 +85,7 @@ def simulate(task: AntsTask, steps: int | None = None, seeds: int | Sequence[int
     out = {
         "task": task.name, "pheromones": task.pheromones, "obstacles": task.obstacles,
         "ants": task.ants, "steps": steps, "seeds": seeds, "evaporation": evaporation,
+        "policy": "climb" if tree is None else str(world.tree),
         "delivered": {str(m): _mean_std(curves[:, m - 1]) for m in marks},
         "first_delivery_step": {**(_mean_std(reached) if reached else
                                    {"mean": None, "std": None}), "per_seed": first},
