@@ -92,3 +92,16 @@ def test_simulate_refuses_a_bad_tree(tmp_path, capsys):
         assert main(["ants", "simulate", "--tree", tree]) == 2
         err = capsys.readouterr().err
         assert message in err and len(err.strip().splitlines()) == 1
+
+
+def test_move_profile_tells_climbing_from_other_moves():
+    from evoforage.problems.ants.problem import move_profile
+
+    task = load_task("small")
+    climb = move_profile(CLIMB_TREE, task, seed=1, warmup=300, steps=10)
+    assert climb["moves"] == 1000 and climb["sensed_to_best_followed"] > 0.85
+    laid = move_profile("IF_Direction(Senses(Follow), Argmax(Laid), Argmax(Follow))", task,
+                        seed=1, warmup=300, steps=10)
+    assert laid["sensed_to_best_laid"] == 1.0 and laid["sensed_to_best_followed"] < 0.9
+    straight = move_profile("IfMoves(Straight, RandomStep)", task, seed=1, warmup=300, steps=10)
+    assert straight["sensed_straight_on"] > 0.8 > climb["sensed_straight_on"]

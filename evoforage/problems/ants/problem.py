@@ -112,4 +112,32 @@ def evaluate_ants(task: dict) -> dict:
             "carrying_at_end": int(world.carrying.sum())}
 
 
-__all__ = ["AntsExperiment", "AntsProblem", "PRESETS", "evaluate_ants"]
+def move_profile(tree, task: AntsTask, seed: int = 0, warmup: int = 2000,
+                 steps: int = 20) -> dict:
+    """What a tree's ants do once trails may have formed: run the compiled world ``warmup``
+    steps, then ``steps`` more in the reference world (the Python closures) logging every
+    move. Returns the fractions of moves, among those where the followed pheromone (the one
+    the ant does not lay) is sensed, that step onto a best neighbour by the followed
+    pheromone, by the laid one, and straight on; and among the others, straight on. The
+    climb rule scores about 0.9 on the first (its random actions take the rest)."""
+    from .reference import reference_from
+    from .world import AntWorld
+
+    world = AntWorld(task, policy="tree", tree=tree)
+    world.reset(seed)
+    world.run(warmup)
+    ref = reference_from(world)
+    ref.move_log = []
+    ref.run(steps)
+    log = np.array(ref.move_log, dtype=bool).reshape(-1, 4)
+    sensed, other = log[log[:, 0]], log[~log[:, 0]]
+
+    def share(rows, col):
+        return float(rows[:, col].mean()) if len(rows) else None
+
+    return {"moves": len(log), "sensed_moves": len(sensed),
+            "sensed_to_best_followed": share(sensed, 1), "sensed_to_best_laid": share(sensed, 2),
+            "sensed_straight_on": share(sensed, 3), "unsensed_straight_on": share(other, 3)}
+
+
+__all__ = ["AntsExperiment", "AntsProblem", "PRESETS", "evaluate_ants", "move_profile"]

@@ -41,6 +41,9 @@ class ReferenceWorld:
             self.tree = ant_tree(str(tree) if not isinstance(tree, str) else tree, pset)
             self.tree_function = compile_tree(self.tree, pset)
             self.needs_other = needs_other_tie(self.tree)
+        #: a list to append, for each tree move, (the followed pheromone is sensed, the move
+        #: goes to a best neighbour by it, ... by the laid one, it goes straight on); None: off
+        self.move_log = None
         self.scaled = evaporation == "scaled" and task.evaporation != 1.0
         self.task = task
         self.w, self.h = task.width, task.height
@@ -160,6 +163,10 @@ class ReferenceWorld:
         rec[P.FRAME], rec[P.FOLLOW] = frame, follow
         self.senses.record = rec
         move = int(self.tree_function())
+        if self.move_log is not None:
+            ties = [{P.move_code(*d) for d in found[g][1]} for g in (follow, 1 - follow)]
+            self.move_log.append((found[follow][0] > 0.0, move in ties[0], move in ties[1],
+                                  moved and move == heading))
         tx, ty = x + move % 3 - 1, y + move // 3 - 1
         return (tx, ty) if self._free(tx, ty) else (x, y)
 
