@@ -105,3 +105,17 @@ def test_move_profile_tells_climbing_from_other_moves():
     assert laid["sensed_to_best_laid"] == 1.0 and laid["sensed_to_best_followed"] < 0.9
     straight = move_profile("IfMoves(Straight, RandomStep)", task, seed=1, warmup=300, steps=10)
     assert straight["sensed_straight_on"] > 0.8 > climb["sensed_straight_on"]
+
+
+def test_same_seed_same_run_serial_or_in_worker_processes(tmp_path, capsys):
+    runs = []
+    for executor in ("serial", "process"):
+        db = tmp_path / f"{executor}.db"
+        assert main(["evolve", "--problem", "ants", "--preset", "smoke", "--pop", "6",
+                     "--executor", executor, "--workers", "2", "--db", str(db), "--quiet",
+                     "--json"]) == 0
+        capsys.readouterr()
+        runs.append(sqlite3.connect(db).execute(
+            "SELECT generation, idx, tree, fitness FROM individuals ORDER BY generation, idx"
+        ).fetchall())
+    assert runs[0] == runs[1] and len(runs[0]) == 12
