@@ -54,7 +54,7 @@ def register(sub: Any) -> None:
                        description="Run the world from reset for each seed; report food "
                                    "delivered at fixed steps (mean and std over seeds).")
     s.add_argument("task", nargs="?", default=None, metavar="TASK.yaml",
-                   help="task file, or a shipped task (default, one-pheromone); "
+                   help="task file, or a shipped task (default, one-pheromone, small); "
                         "default: the demo's parameters")
     s.add_argument("--steps", default=None, help="steps per episode (default: the task's)")
     s.add_argument("--seeds", default=1, help="number of seeds (default 1)")
