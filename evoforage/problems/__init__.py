@@ -67,8 +67,8 @@ class ProblemPlugin:
     name: ClassVar[str]
     summary: ClassVar[str]
     direction: ClassVar[str] = "max"
-    experiment_model: ClassVar[type[ExperimentBase]]
-    presets: ClassVar[dict[str, dict]]
+    experiment_model: ClassVar[type[ExperimentBase] | None] = None
+    presets: ClassVar[dict[str, dict]] = {}
     default_preset: ClassVar[str] = "quick"
     label_names: ClassVar[tuple[str, ...]] = ()
     has_teams: ClassVar[bool] = False  # team and individual fitness both recorded
@@ -149,6 +149,11 @@ class ProblemPlugin:
             trees.append(tree)
         return trees
 
+    def describe_trees(self, experiment: ExperimentBase, trees: list) -> list[str] | None:
+        """A readable form of each of an individual's trees for ``show`` (a formula, say);
+        ``None`` where the tree itself is the readable form."""
+        return None
+
     # ---------------------------------------------------------------- studies, commands
     def load_study(self, loaded: LoadedYaml) -> tuple[str, list[ExperimentBase]]:
         """A study file: the default is a list of settings crossed with seeds::
@@ -164,6 +169,16 @@ class ProblemPlugin:
 
     def register_commands(self, subparsers) -> None:
         """The problem's own subcommands, under ``evoforage NAME``."""
+
+    def add_bench_arguments(self, parser) -> bool:
+        """``evoforage bench --problem NAME``: add the flags and set ``func``; ``False``
+        when the problem has no benchmark."""
+        return False
+
+    @property
+    def evolves(self) -> bool:
+        """Whether the problem has a GP evolution (a simulator-only problem has none)."""
+        return getattr(self, "experiment_model", None) is not None
 
 
 def generic_overrides(options: dict) -> dict:

@@ -101,3 +101,9 @@ def test_compare_runs_all_three_with_the_same_evaluations(with_hfa, tmp_path, ca
     assert main(["report", "--db", str(db), "--json"]) == 0
     report = capsys.readouterr().out
     assert "hfa" in report and "foraging" in report
+
+
+def test_generic_bench_takes_the_hfa_problem(with_hfa, capsys):
+    assert main(["bench", "--problem", "hfa", "--steps", "100", "--robots", "5", "--json"]) == 0
+    out = json.loads(capsys.readouterr().out)
+    assert out["automaton"] == "forager" and out["ratio_to_gp"] > 0

@@ -1,14 +1,12 @@
-"""``evoforage bounty run`` and ``evoforage bounty table`` (``bounty evolve`` is the generic
-``evolve``, through the bounty plugin).
+"""``evoforage bounty run``, ``table``, ``export`` and ``cost`` (``bounty evolve`` is the generic ``evolve``,
+through the bounty plugin).
 
 Each handler is ``(args) -> int``; bad input prints one line on stderr and
 returns 2.  Heavy imports (numba, scipy, matplotlib) happen inside the
 handlers, so registering costs nothing.
 
 Evolved policies: a method named ``run:RUN_ID`` is looked up through
-:data:`evoforage.problems.bounty.methods.METHOD_RESOLVERS` (``"run"`` key,
-not registered yet); until a resolver is registered such names are
-rejected like any unknown method.
+:data:`evoforage.problems.bounty.methods.METHOD_RESOLVERS` (``"run"`` key).
 """
 
 from __future__ import annotations
@@ -41,12 +39,14 @@ def _int_option(value: Any, flag: str) -> int:
 
 
 def register(sub: Any) -> None:
-    """Add ``run`` and ``table`` under ``evoforage bounty`` (``evolve`` is generic)."""
+    """Add ``run``, ``table``, ``export`` and ``cost`` under ``evoforage bounty`` (``evolve``
+    is generic)."""
     r = sub.add_parser("run", help="run one method in one experiment over seeds")
     r.add_argument("--method", default=None,
                    help="required: random, simple, complex, simpler, complexr, simplep, complexp, exclusive, "
                         "auction, greedy, greedy-expected, simple-abandon, complex-abandon, "
-                        "<method>-abandon-remaining (case-insensitive)")
+                        "<method>-abandon-remaining (case-insensitive), run:RUN_ID[@DB], "
+                        "file:POLICY.yaml")
     r.add_argument("--experiment", default="static",
                    help="static, dynamic-agents, dynamic-tasks, unreliable, traps "
                         "(default static)")
@@ -65,7 +65,8 @@ def register(sub: Any) -> None:
     t.add_argument("--experiments", default=",".join(EXPERIMENT_NAMES[:4]),
                    help="comma-separated (default: the paper's four)")
     t.add_argument("--methods", default=None,
-                   help="comma-separated (default: each of the paper's tables' methods)")
+                   help="comma-separated, run:RUN_ID[@DB] and file:POLICY.yaml included "
+                        "(default: each of the paper's tables' methods)")
     t.add_argument("--steps", default=200_000, help="steps per run (default 200000)")
     t.add_argument("--seeds", default=25, help="number of seeds (default 25)")
     t.add_argument("--seed", default=0, help="first seed (default 0)")
@@ -79,6 +80,25 @@ def register(sub: Any) -> None:
     t.add_argument("--db", default=None, help="run database for run:RUN_ID methods "
                                                "(default runs/evoforage.db)")
     t.set_defaults(func=cmd_table)
+
+    x = sub.add_parser("export", help="write a run's best policy to a file (file:PATH loads it)")
+    x.add_argument("run_id", help="the bounty evolution run")
+    x.add_argument("-o", "--output", required=True, metavar="POLICY.yaml",
+                   help="the file to write (JSON if it ends in .json, YAML otherwise)")
+    x.add_argument("--db", default=None, help="run database (default runs/evoforage.db)")
+    x.add_argument("--json", action="store_true", help="print one JSON object")
+    x.set_defaults(func=cmd_export)
+
+    c = sub.add_parser("cost", help="measure a few evaluations and project a bounty evolve "
+                                    "run's wall time")
+    c.add_argument("--preset", default="general", help="the evolve preset (default general)")
+    c.add_argument("--config", default=None, metavar="EXPERIMENT.yaml",
+                   help="an evolve experiment file on top of the preset")
+    c.add_argument("--trees", default=4, help="random trees of each kind measured per "
+                                             "experiment (default 4)")
+    c.add_argument("--workers", default=2, help="workers of the projected run (default 2)")
+    c.add_argument("--json", action="store_true", help="print one JSON object")
+    c.set_defaults(func=cmd_cost)
 
 
 
@@ -217,4 +237,72 @@ def cmd_table(args: argparse.Namespace) -> int:
     return 0
 
 
-__all__ = ["cmd_run", "cmd_table", "register"]
+def cmd_export(args: argparse.Namespace) -> int:
+    """``evoforage bounty export``: a run's best policy as a policy file."""
+    from .methods import UnknownMethod
+    from .policyfile import policy_of_run, write_policy
+
+    _use_db(args)
+    try:
+        run_id = _int_option(args.run_id, "RUN_ID")
+        policy = policy_of_run(str(run_id))
+    except (_BadInput, UnknownMethod) as exc:
+        return _fail(str(exc))
+    try:
+        write_policy(policy, args.output)
+    except OSError as exc:
+        return _fail(f"cannot write {args.output!r}: {exc.strerror or exc}")
+    out = {"run_id": run_id, "output": args.output, "name": policy.name,
+           "trees": policy.trees, "formula": policy.formula,
+           "fitness": policy.provenance["fitness"]}
+    if args.json:
+        print(json.dumps(out))
+    else:
+        print(f"run {run_id}: best policy (fitness {policy.provenance['fitness']:.6g}, "
+              f"generation {policy.provenance['generation']}) written to {args.output}; "
+              f"load it with --method file:{args.output}")
+        for k, tree in enumerate(policy.trees):
+            print(f"  tree {k}: {tree}")
+            if k < len(policy.formula):
+                print(f"  formula: {policy.formula[k]}")
+    return 0
+
+
+def cmd_cost(args: argparse.Namespace) -> int:
+    """``evoforage bounty cost``: the projected wall time of a ``bounty evolve`` run."""
+    from evoforage.errors import ConfigError
+    from evoforage.problems import get_problem
+
+    from .cost import OVERHEAD, measure, project
+
+    try:
+        trees = _int_option(args.trees, "--trees")
+        workers = _int_option(args.workers, "--workers")
+        if trees <= 0 or workers <= 0:
+            raise _BadInput("--trees and --workers must be positive")
+        # the plugin, as evolve resolves it (presets, then the file)
+        exp = get_problem("bounty").resolve(args.config, {"preset": args.preset})
+    except _BadInput as exc:
+        return _fail(str(exc))
+    except ConfigError as exc:
+        return _fail(str(exc))
+    cost = project(exp, *measure(exp, trees), workers=workers)
+    out = {"preset": args.preset, "experiments": list(exp.experiments), "steps": exp.steps,
+           "seeds": exp.seeds, "population": exp.gp.population,
+           "generations": exp.gp.generations, **cost.to_dict()}
+    if args.json:
+        print(json.dumps(out))
+    else:
+        print(f"bounty evolve --preset {args.preset}: {exp.gp.population} x "
+              f"{exp.gp.generations} generations x {len(exp.experiments)} experiments x "
+              f"{exp.seeds} seeds = {cost.evaluations} evaluations of {exp.steps} steps")
+        print(f"  CPU per evaluation: {cost.per_evaluation:.3f} s (generation 0's trees), "
+              f"{cost.per_evaluation_largest:.3f} s (full trees of depth {exp.gp.max_depth}); "
+              f"Simple baseline {cost.per_baseline:.3f} s x {cost.baselines}")
+        print(f"  projected on {workers} workers (+{100 * OVERHEAD:.0f} % overhead): "
+              f"{cost.minutes():.1f} min; {cost.minutes(cost.per_evaluation_largest):.1f} min "
+              f"if every tree were full")
+    return 0
+
+
+__all__ = ["cmd_cost", "cmd_export", "cmd_run", "cmd_table", "register"]

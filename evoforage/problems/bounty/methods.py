@@ -87,11 +87,13 @@ FEATURES = (
     "P",  # agent's Simple success probability
     "Pc",  # agent's Complex product over last completers (1 if none)
     "R",  # agent's learned bounty rate for the class
-    "dist",  # Manhattan distance from the agent (at home) to the task
+    "dist",  # Manhattan distance from the agent's current home to the task
     "committed",  # number of (other) agents committed to the task
     "age",  # steps since the task appeared
     "task",  # class index (bookkeeping, not meant as a GP terminal)
-    "centre_dist",  # Manhattan distance from home to the class centre
+    "centre_dist",  # Manhattan distance from the current home to the class centre
+    "pos_dist",  # Manhattan distance from the agent's current position to the task
+    "growth",  # bounty gained since the class's last completion (B - bounty_start)
 )
 
 #: ``score(features) -> scores``: ``features`` maps each name of
@@ -187,10 +189,12 @@ ALL_METHODS = TABLE_METHODS + ("greedy-expected", "simple-abandon", "complex-aba
 #: Resolvers of methods named ``prefix:rest``, by prefix: ``fn(rest) -> MethodSpec``
 #: (typically :func:`scored` around an evolved tree), or the import path
 #: ``"package.module:function"`` of such a function, imported on first use.  ``run:RUN_ID``
-#: is the best policy of a bounty evolution run; it is named by path because the GP side
-#: builds on this module, which must not import it back.
+#: is the best policy of a bounty evolution run, ``file:PATH`` a policy file (``bounty
+#: export`` writes one); they are named by path because the GP side builds on this module,
+#: which must not import it back.
 METHOD_RESOLVERS: dict[str, "Callable[[str], MethodSpec] | str"] = {
     "run": "evoforage.problems.bounty.problem:run_method",
+    "file": "evoforage.problems.bounty.policyfile:file_method",
 }
 
 

@@ -192,7 +192,7 @@ def bench_automaton(automaton: str = "forager", morphology: str = "3T", task: st
                     robots: int = 20, steps: int | None = None, seed: int = 1) -> dict:
     """``episode_us_per_step`` of the automaton and of random GP trees (the figure of
     ``evoforage bench``) in one run, same world and seed, and their ratio."""
-    from evoforage.bench import _world_and_team, episode_us_per_step
+    from evoforage.problems.foraging.bench import _world_and_team, episode_us_per_step
     from evoforage.problems.foraging.config import load_task
     from evoforage.problems.hfa.controller import AutomatonController
 
@@ -421,6 +421,19 @@ def cmd_compare(args) -> int:
     return 0
 
 
+def add_bench_arguments(bench) -> None:
+    """``evoforage bench --problem hfa`` and ``evoforage hfa bench``."""
+    bench.add_argument("--automaton", default="forager", help="automaton (default forager)")
+    bench.add_argument("--morphology", default="3T", help="morphology (default 3T)")
+    bench.add_argument("--task", default="medium", help="task (default medium)")
+    bench.add_argument("--robots", type=positive_int, default=20, help="robots (default 20)")
+    bench.add_argument("--steps", type=positive_int,
+                       help="steps per episode (default: the task's step limit)")
+    bench.add_argument("--seed", type=seed_type, default=1, help="episode seed (default 1)")
+    bench.add_argument("--json", action="store_true", help="print one JSON object")
+    bench.set_defaults(func=cmd_bench)
+
+
 def register(subparsers) -> None:
     sim = subparsers.add_parser("simulate", help="run one foraging episode with every robot "
                                                  "running an automaton")
@@ -439,17 +452,8 @@ def register(subparsers) -> None:
     draw.add_argument("automaton", help="automaton YAML, or a library name")
     draw.add_argument("-o", "--output", required=True, help="the PNG to write")
     draw.set_defaults(func=cmd_draw)
-    bench = subparsers.add_parser("bench", help="episode cost of an automaton against random GP "
-                                                "trees, in one run")
-    bench.add_argument("--automaton", default="forager", help="automaton (default forager)")
-    bench.add_argument("--morphology", default="3T", help="morphology (default 3T)")
-    bench.add_argument("--task", default="medium", help="task (default medium)")
-    bench.add_argument("--robots", type=positive_int, default=20, help="robots (default 20)")
-    bench.add_argument("--steps", type=positive_int,
-                       help="steps per episode (default: the task's step limit)")
-    bench.add_argument("--seed", type=seed_type, default=1, help="episode seed (default 1)")
-    bench.add_argument("--json", action="store_true", help="print one JSON object")
-    bench.set_defaults(func=cmd_bench)
+    add_bench_arguments(subparsers.add_parser(
+        "bench", help="episode cost of an automaton against random GP trees, in one run"))
     demo = subparsers.add_parser("demo", help="log a demonstrator automaton's transitions as "
                                               "samples [state, features, next state]")
     demo.add_argument("automaton", help="the demonstrator: automaton YAML or a library name")

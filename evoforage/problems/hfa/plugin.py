@@ -78,6 +78,13 @@ class HfaPlugin(ProblemPlugin):
                 "knocked_out": out["knocked_out"],
                 "individual_fitness": out["individual_fitness"]}
 
+    def add_bench_arguments(self, parser) -> bool:
+        """``evoforage bench --problem hfa``: the automaton against random GP trees."""
+        from evoforage.problems.hfa.cli import add_bench_arguments
+
+        add_bench_arguments(parser)
+        return True
+
     def register_commands(self, subparsers) -> None:
         from evoforage.problems.hfa.cli import register
 

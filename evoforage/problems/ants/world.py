@@ -1,0 +1,605 @@
+"""The ant world, compiled: the whole step of MASON's ``antsforage`` demo in numba.
+
+Rules (Panait & Luke, "A pheromone-based utility model for collaborative foraging", AAMAS 2004;
+as implemented in MASON's ``sim.app.antsforage``):
+
+* **Schedule.** All ants start on the nest, not carrying, holding the reward. In step ``s``
+  (1-based) the first ``min(s, ants)`` ants act, one more each step. The active ants act in a
+  fresh uniformly random order, each updating the shared grids in place; after all of them both
+  grids are multiplied by the evaporation constant. An ant's step is deposit, then move.
+* **Deposit** at the ant's cell: a carrier updates the to-food grid, a non-carrier the to-nest
+  grid, to ``max(old, max over the 3 x 3 block in bounds of U(n) * c(n) + reward)``, with
+  ``c`` the cut-down for the cell itself and the orthogonal neighbours and the diagonal
+  cut-down for the corners. Then the ant's reward becomes 0.
+* **Move** (the ``climb`` policy): to the free neighbour (in bounds, not an obstacle) with the
+  highest value of the followed pheromone (carrier: to-nest, non-carrier: to-food), ties
+  uniformly at random. If that maximum is exactly 0 and the ant has a previous cell: with the
+  momentum probability go straight on (``2 * cell - previous``) if that cell is free.
+  Otherwise, with the random-action probability draw ``dx, dy`` uniformly from {-1, 0, 1}; a
+  (0, 0) draw or a blocked target keeps the greedy choice.
+* **Sites.** Only the cell moved onto counts: a non-carrier reaching food starts carrying, a
+  carrier reaching the nest delivers; either way the ant holds the reward again. Food never
+  runs out.
+
+How it is made fast without changing a bit of the result (the reference world, written like
+the demo, is held equal to this one in tests):
+
+* **Grids.** Padded by one cell on every side, stored flat row after row with both pheromones
+  of a cell side by side (``pher[2 * cell + g]``, g = 0 to-food, 1 to-nest), so a deposit and
+  the following scan touch the same few cache lines. Obstacle and padding cells hold ``-inf``:
+  a move skips them, and in a deposit ``-inf * c + r`` never beats the ant's own cell
+  (``>= r``), so neither bounds nor an obstacle grid is consulted.
+* **Ants** are one int64 each: cell, heading (the last move, one of the 9 offsets, or none),
+  carrying and reward bits. The fresh random order is a Fisher-Yates shuffle of these records
+  themselves, so the ants are then visited in memory order. Ants are interchangeable, so
+  nothing depends on which record is which; released ants are always the first
+  ``n_active`` records.
+* **Scan.** Branch-free: the maximum of the 8 neighbours, then the mask of those equal to it;
+  a tie is one uniform draw among the set bits, resolved by table look-up. No array is read
+  under a condition in the inlined move, which lets numba prune reference counting out of
+  the ant loop, and cell indices are unsigned, which drops its negative-index handling.
+* **Draws** (:mod:`.prng`): every move takes exactly three draws whether it uses them or not
+  (the tie among the best, drawn once as the scan ends where the demo draws as it scans: the
+  same uniform choice; momentum or random action; the random direction), so the scan is
+  free of branches.
+* **Evaporation** (``evaporation="sweep"``, the default) multiplies, after each step, only the
+  blocks of 32 cells that a deposit has ever left a value > 0 in: every other cell holds 0
+  or ``-inf``, which multiplication leaves alone, so skipping them is exact. The loop runs
+  over whole blocks with unsigned indices, which lets it vectorise (numba's negative-index
+  handling otherwise keeps it scalar). ``evaporation="lazy"`` is exact too: a block is
+  brought up to date (each value multiplied once per step it missed, in order) only when an
+  ant is about to read it, and every block when the grids are viewed. It does the same
+  multiplications wherever ants keep returning, which is everywhere the to-nest field has
+  spread, so it is no faster here. ``evaporation="scaled"`` is the usual lazy trick and a
+  deliberate difference: the grids are stored divided by the product of the evaporation
+  factors so far (folded back in once it falls below :data:`RESCALE_BELOW`) and ants deposit
+  ``reward`` divided by it, so no step multiplies the grids; the values agree with the
+  demo's to rounding, but not bit for bit, so runs part ways from the demo's after a while
+  (with the same statistics). The pure-Python reference has the same mode, held equal.
+
+Move selection is a separate kernel chosen by ``policy``: ``climb``, the hand-coded "climb the
+other pheromone" rule above, or ``tree``, a GP tree of ``primitives/ants.py`` run by the
+engine's numba interpreter (:func:`tree_move`: the ant's sense record, then the tree), which
+replaces the move without touching the schedule, deposits or sites. The tree's draws are
+taken as the climb takes its own (see ``primitives/ants.py``), so the climb written as a tree
+(``CLIMB_TREE``) moves bit for bit as ``climb`` does. ``run_steps`` is assembled with
+:func:`evoforage.engine.jit.specialise`, so it is recompiled when the primitive set changes.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+from numba import njit
+
+from evoforage.engine.jit import specialise
+from primitives.ants import (
+    ARGMAX, BEST, CARRYING, CLIMB_TREE, FOLLOW, FRAME, FREE, HERE, INTERPRETER, MOMENTUM,
+    MOVE_OF_RING, MOVED, RANDOM_ACTION, RANDOM_STEP, RECORD_COLUMNS, REL_VALUES, RING_OF_MOVE,
+    STRAIGHT, UNIFORM, build_pset, needs_other_tie,
+)
+
+from .config import AntsTask
+from .prng import bernoulli, bounded, next_u64, seed_state
+
+TO_FOOD, TO_NEST = 0, 1
+EVAPORATION_MODES = ("sweep", "lazy", "scaled")
+#: scaled evaporation folds its factor back into the grids once it falls below this
+RESCALE_BELOW = 1e-100
+POLICY_CLIMB = 0
+POLICY_TREE = 1
+POLICIES = {"climb": POLICY_CLIMB, "tree": POLICY_TREE}
+
+#: the 8 neighbours in scan order, (dx, dy); the reference world uses the same order
+NEIGHBOURS = ((-1, -1), (0, -1), (1, -1), (-1, 0), (1, 0), (-1, 1), (0, 1), (1, 1))
+#: the 9 moves (dx, dy) = (r % 3 - 1, r // 3 - 1) of a random action, also the heading codes
+STAY = 4
+NO_HEADING = 9
+
+# an ant record: cell in bits 0-39, heading code in 40-43, carrying bit 44, reward bit 45
+_CELL_BITS = 40
+_CELL_MASK = (1 << _CELL_BITS) - 1
+_CARRY = 1 << 44
+_REWARD = 1 << 45
+#: cells of a block of the evaporation bookkeeping (64 doubles: 512 bytes)
+_BLOCK_SHIFT = 5
+
+
+def _tie_tables():
+    """For an 8-bit mask of tied directions: how many are set, and which is the k-th."""
+    count = np.array([bin(m).count("1") for m in range(256)], dtype=np.int64)
+    select = np.zeros((256, 8), dtype=np.int64)
+    for m in range(256):
+        bits = [d for d in range(8) if m >> d & 1]
+        select[m, :len(bits)] = bits
+    return count, select
+
+
+TIE_COUNT, TIE_SELECT = _tie_tables()
+
+
+def heading_code(dx: int, dy: int) -> int:
+    return (dy + 1) * 3 + (dx + 1)
+
+
+def pack_ant(cell: int, heading: int, carrying: bool, rewarded: bool) -> int:
+    return (int(cell) | int(heading) << _CELL_BITS | (_CARRY if carrying else 0)
+            | (_REWARD if rewarded else 0))
+
+
+# Cell and value indices are uint64 in the compiled step: numba then drops its negative-index
+# handling from every grid read. Negative offsets are stored as their two's complement, so
+# adding one wraps round to the subtraction.
+_U1, _U2 = np.uint64(1), np.uint64(2)
+
+
+@njit(cache=True, inline="always", error_model="numpy")
+def _deposit(pher, i, row, r, cut, diag):
+    """New value of ``pher[i]`` (``i = 2 * cell + g``; ``row`` = 2 * padded width):
+    max(old, max over the 3 x 3 block of U(n) * c(n) + r)."""
+    best = pher[i]
+    up = i - row
+    down = i + row
+    m = pher[i] * cut + r
+    best = m if m > best else best
+    m = pher[i - _U2] * cut + r
+    best = m if m > best else best
+    m = pher[i + _U2] * cut + r
+    best = m if m > best else best
+    m = pher[up] * cut + r
+    best = m if m > best else best
+    m = pher[down] * cut + r
+    best = m if m > best else best
+    m = pher[up - _U2] * diag + r
+    best = m if m > best else best
+    m = pher[up + _U2] * diag + r
+    best = m if m > best else best
+    m = pher[down - _U2] * diag + r
+    best = m if m > best else best
+    m = pher[down + _U2] * diag + r
+    best = m if m > best else best
+    return best
+
+
+@njit(cache=True, inline="always", error_model="numpy")
+def _climb(pher, g, p, heading, offsets, value_offsets, moves, momentum, random_action, state):
+    """The demo's move for an ant on cell ``p`` following pheromone ``g``: greedy with uniform
+    ties, momentum when nothing is sensed, else a random action.
+
+    ``offsets`` are the cell offsets of :data:`NEIGHBOURS` (``value_offsets`` twice them),
+    ``moves`` those of the 9 random actions (indexed by heading code), all uint64. Blocked
+    cells hold -inf, below the -1 the scan starts from (the demo's IMPOSSIBLY_BAD_PHEROMONE).
+    Every move takes the same three draws, used or not: the tie among the best,
+    momentum-or-random-action, the random action's direction. Returns
+    ``(target cell, heading, new_state)``.
+
+    Written without branches on array reads: numba keeps reference counting (a call per
+    array) in a loop when an inlined function reads arrays under a condition.
+    """
+    base = _U2 * p + g
+    best = -1.0
+    for d in range(8):
+        m = pher[base + value_offsets[d]]
+        best = m if m > best else best
+    ties = 0
+    for d in range(8):
+        ties |= np.int64(pher[base + value_offsets[d]] == best) << d
+    count = TIE_COUNT[ties]
+    k, state = bounded(count + (count == 0), state)
+    d = TIE_SELECT[ties, k]
+    nothing_sensed = best == 0.0 and heading != NO_HEADING
+    go, state = bernoulli(momentum if nothing_sensed else random_action, state)
+    r, state = bounded(9, state)
+    straight = p + moves[heading]
+    jump = p + moves[r]
+    straight_ok = go and nothing_sensed and pher[_U2 * straight] >= 0.0
+    jump_ok = go and not nothing_sensed and r != STAY and pher[_U2 * jump] >= 0.0
+    if straight_ok:
+        return straight, heading, state
+    if jump_ok:
+        return jump, r, state
+    if count == 0:
+        return p, STAY, state
+    return p + offsets[d], d + (d >= STAY), state  # neighbour d is heading d (d < 4), d + 1
+
+
+#: ring index of "ahead" for each heading code: the last move's, up (0) before the first
+#: move or after staying
+FRAME_OF_HEADING = np.zeros(16, dtype=np.int64)
+FRAME_OF_HEADING[:9] = np.maximum(RING_OF_MOVE, 0)
+_UNIT = 1.0 / 9007199254740992.0  # 2**-53, as in .prng.bernoulli
+
+
+def _tree_move_template(pher, g, p, heading, value_offsets, moves, momentum, random_action,
+                        scale, state, prog, record, out, agent_program, active, uniforms,
+                        needs_other):
+    """An evolved tree's move for an ant on cell ``p`` following pheromone ``g``: fill the
+    ant's sense record (``primitives/ants.py``; values are multiplied by ``scale``, so the
+    tree sees the pheromone itself in every evaporation mode), taking the move's draws as
+    :func:`_climb` takes its three (plus the other pheromone's tie when ``needs_other``), run
+    the tree (``kernel``, the interpreter, bound by :func:`specialise`) and step as it says:
+    onto a blocked cell it stays. Returns ``(target cell, heading, new_state)``."""
+    rec = record[0, 0]
+    base = _U2 * p
+    ties0, ties1 = 0, 0
+    for c in range(2):
+        gi = np.uint64(c)
+        b = -1.0
+        for d in range(8):
+            m = pher[base + gi + value_offsets[d]]
+            b = m if m > b else b
+        t = 0
+        for d in range(8):
+            t |= np.int64(pher[base + gi + value_offsets[d]] == b) << d
+        rec[BEST + c] = b * scale if b > -1.0 else -1.0
+        rec[HERE + c] = pher[base + gi] * scale
+        if c == 0:
+            ties0 = t
+        else:
+            ties1 = t
+    follow_ties = ties1 if g == _U1 else ties0
+    other_ties = ties0 if g == _U1 else ties1
+    count = TIE_COUNT[follow_ties]
+    k, state = bounded(count + (count == 0), state)
+    d = TIE_SELECT[follow_ties, k]
+    best_follow = STAY if count == 0 else d + (d >= STAY)
+    u, state = next_u64(state)
+    r, state = bounded(9, state)
+    best_other = STAY
+    if needs_other:
+        count = TIE_COUNT[other_ties]
+        k, state = bounded(count + (count == 0), state)
+        d = TIE_SELECT[other_ties, k]
+        best_other = STAY if count == 0 else d + (d >= STAY)
+    rec[ARGMAX + np.int64(g)] = best_follow
+    rec[ARGMAX + 1 - np.int64(g)] = best_other
+    frame = FRAME_OF_HEADING[heading]
+    for c in range(2):
+        gi = np.uint64(c)
+        for k8 in range(8):
+            m = pher[base + gi + _U2 * moves[MOVE_OF_RING[(frame + k8) % 8]]]
+            rec[REL_VALUES + 8 * c + k8] = m * scale if m >= 0.0 else -1.0
+    for h in range(9):
+        rec[FREE + h] = 1.0 if pher[_U2 * (p + moves[h])] >= 0.0 else 0.0
+    moved = heading != NO_HEADING
+    rec[CARRYING] = 1.0 if g == _U1 else 0.0
+    rec[MOVED] = 1.0 if moved else 0.0
+    rec[STRAIGHT] = heading if moved else STAY
+    rec[RANDOM_STEP] = r
+    rec[UNIFORM] = np.float64(np.int64(u >> np.uint64(11))) * _UNIT
+    rec[MOMENTUM] = momentum
+    rec[RANDOM_ACTION] = random_action
+    rec[FRAME] = frame
+    rec[FOLLOW] = np.float64(g)
+    kernel(prog, agent_program, record, active, uniforms, 0, out)
+    move = np.int64(out[0, 0])
+    target = p + moves[move]
+    if pher[_U2 * target] >= 0.0:
+        return target, move, state
+    return p, STAY, state
+
+
+tree_move = specialise(_tree_move_template, "ant_tree_move", kernel=INTERPRETER.kernel,
+                       njit_options={"error_model": "numpy"})
+
+
+_VALUE_SHIFT = _BLOCK_SHIFT + 1
+_BLOCK_VALUES = 1 << _VALUE_SHIFT
+
+
+@njit(cache=True, error_model="numpy")
+def _catch_up(pher, stamps, dirty, b, clock, evaporation):
+    """Bring block ``b`` to ``clock`` evaporations: each value multiplied once per missed step,
+    in order, exactly as a sweep each step would have. A block never deposited on holds only
+    0 and -inf, which multiplication leaves alone. (Unsigned indices over a whole block: numba
+    then drops negative-index handling and the loop vectorises.)"""
+    if dirty[b] and evaporation != 1.0:
+        lo = np.uint64(b) << np.uint64(_VALUE_SHIFT)
+        for _ in range(clock - stamps[b]):
+            for i in range(np.uint64(_BLOCK_VALUES)):
+                pher[lo + i] *= evaporation
+    stamps[b] = clock
+
+
+@njit(cache=True, error_model="numpy")
+def sync_blocks(pher, stamps, dirty, clock, evaporation):
+    """Bring every block to ``clock`` (before the grids are read from outside)."""
+    for b in range(stamps.shape[0]):
+        if stamps[b] != clock:
+            _catch_up(pher, stamps, dirty, b, clock, evaporation)
+
+
+def _run_steps_template(pher, dirty, stamps, clock, scale, mode, ants, n_active, steps, wp,
+                        offsets, moves, nest, food, reward, cut, diag, evaporation, momentum,
+                        random_action, one_pheromone, policy, program, needs_other, rng_state,
+                        delivered, curve):
+    """Advance ``steps`` steps in place. Returns ``(n_active, delivered, clock, scale,
+    rng_state)``;
+    ``curve[t]`` is the total delivered after the t-th of these steps.
+
+    ``pher``: interleaved padded grids; ``dirty``: per block of cells, whether a deposit ever
+    left a value > 0 in it; ``ants``: packed records, the first ``n_active`` released;
+    ``offsets``/``moves``: int64 cell offsets of :data:`NEIGHBOURS` and of the 9 moves;
+    ``policy``: :data:`POLICY_CLIMB` or :data:`POLICY_TREE`, whose tree is ``program`` (the
+    interpreter's packed programs; ``needs_other``: whether it takes the fourth draw).
+    Evaporation (``mode``, the index in :data:`EVAPORATION_MODES`): sweep multiplies the
+    dirty blocks after each step; lazy counts steps on ``clock`` and brings each block of an
+    ant's 3 x 3 neighbourhood up to it (``stamps``: the evaporations each block has had) just
+    before the ant reads it (the same bits); scaled stores the grids divided by ``scale``,
+    the product of the evaporation factors so far, and deposits ``reward / scale`` (not the
+    same bits: see :class:`AntWorld`).
+    """
+    n_ants = ants.shape[0]
+    row = _U2 * np.uint64(wp)
+    cell_offsets = np.empty(8, np.uint64)
+    value_offsets = np.empty(8, np.uint64)
+    for d in range(8):
+        cell_offsets[d] = np.uint64(offsets[d])
+        value_offsets[d] = np.uint64(2 * offsets[d])
+    cell_moves = np.empty(moves.shape[0], np.uint64)
+    for d in range(moves.shape[0]):
+        cell_moves[d] = np.uint64(moves[d])
+    nest_cell, food_cell = np.uint64(nest), np.uint64(food)
+    block_shift, value_shift = np.uint64(_BLOCK_SHIFT), np.uint64(_VALUE_SHIFT)
+    cell_mask = np.int64(_CELL_MASK)
+    state = rng_state
+    lazy = mode == 1 and evaporation != 1.0
+    scaled = mode == 2 and evaporation != 1.0
+    n_blocks = dirty.shape[0]
+    record = np.zeros((1, 1, RECORD_COLUMNS))
+    out = np.zeros((1, 1))
+    agent_program = np.zeros(1, np.int64)
+    active = np.ones(1, np.bool_)
+    uniforms = np.zeros(0)
+    for t in range(steps):
+        if n_active < n_ants:
+            n_active += 1
+        step_reward = reward / scale if scaled else reward
+        # Fisher-Yates on the records: a uniform random order, visited in memory order
+        for i in range(n_active - 1, 0, -1):
+            j, state = bounded(i + 1, state)
+            tmp = ants[i]
+            ants[i] = ants[j]
+            ants[j] = tmp
+        for k in range(n_active):
+            rec = ants[k]
+            p = np.uint64(rec & cell_mask)
+            if lazy:
+                for q in (p - row // _U2, p, p + row // _U2):
+                    b0 = (_U2 * q - _U2) >> value_shift
+                    b1 = (_U2 * q + np.uint64(3)) >> value_shift
+                    if stamps[b0] != clock:
+                        _catch_up(pher, stamps, dirty, b0, clock, evaporation)
+                    if stamps[b1] != clock:
+                        _catch_up(pher, stamps, dirty, b1, clock, evaporation)
+            heading = (rec >> _CELL_BITS) & 15
+            carry = (rec & _CARRY) != 0
+            r = step_reward if (rec & _REWARD) != 0 else 0.0
+            if carry or not one_pheromone:
+                # a carrier lays to-food, a non-carrier to-nest
+                i = _U2 * p + (np.uint64(TO_FOOD) if carry else np.uint64(TO_NEST))
+                value = _deposit(pher, i, row, r, cut, diag)
+                pher[i] = value
+                dirty[p >> block_shift] |= value > 0.0
+            follow = np.uint64(TO_NEST) if carry else np.uint64(TO_FOOD)
+            target, new_heading = p, STAY
+            if policy == POLICY_CLIMB:
+                target, new_heading, state = _climb(pher, follow, p, heading, cell_offsets,
+                                                    value_offsets, cell_moves, momentum,
+                                                    random_action, state)
+            else:
+                target, new_heading, state = tree_move(
+                    pher, follow, p, heading, value_offsets, cell_moves, momentum,
+                    random_action, scale, state, program, record, out, agent_program, active,
+                    uniforms, needs_other)
+            flags = rec & _CARRY
+            if carry:
+                if target == nest_cell:
+                    flags = _REWARD
+                    delivered += 1
+            elif target == food_cell:
+                flags = _CARRY | _REWARD
+            ants[k] = np.int64(target) | (new_heading << _CELL_BITS) | flags
+        if lazy:
+            clock += 1
+        elif scaled:
+            scale *= evaporation
+            if scale < RESCALE_BELOW:
+                for b in range(n_blocks):
+                    if dirty[b]:
+                        lo = np.uint64(b) << value_shift
+                        for i in range(np.uint64(_BLOCK_VALUES)):
+                            pher[lo + i] *= scale
+                scale = 1.0
+        elif evaporation != 1.0:
+            for b in range(n_blocks):
+                if dirty[b]:
+                    lo = np.uint64(b) << value_shift
+                    for i in range(np.uint64(_BLOCK_VALUES)):
+                        pher[lo + i] *= evaporation
+        curve[t] = delivered
+    return n_active, delivered, clock, scale, state
+
+
+# error_model="numpy": no ZeroDivisionError paths (the modulo in ``bounded`` never sees 0),
+# which would keep numba from pruning reference counting out of the ant loop
+run_steps = specialise(_run_steps_template, "ant_world", tree_move=tree_move,
+                       njit_options={"error_model": "numpy"})
+
+
+#: the primitive set trees are parsed against (its closures are not used here)
+_PSET = build_pset()
+
+
+def ant_tree(tree, pset=None):
+    """A tree of ``primitives/ants.py``: its text parsed (against ``pset``, default the
+    world's), or a parsed tree as it is."""
+    from evoforage.engine.trees import parse_tree
+
+    return parse_tree(tree, pset or _PSET) if isinstance(tree, str) else tree
+
+
+class AntWorld:
+    """One episode of the ant world: state arrays plus the compiled step.
+
+    ``reset(seed)`` puts every ant on the nest and seeds the random stream from the episode's
+    generator; ``run(steps)`` advances and returns the cumulative deliveries after each step.
+    Ant views (``ant_xy``, ``last_xy``, ``carrying``, ``rewarded``) list the ants in the order
+    of their records: released ants first, in the order of the last step.
+
+    ``policy`` names the move kernel (:data:`POLICIES`): ``climb``, or ``tree`` with ``tree``
+    (its text, or a parsed tree of ``primitives/ants.py``); ``evaporation`` is one of
+    :data:`EVAPORATION_MODES`: ``sweep`` (default) and ``lazy`` give the demo's values bit for
+    bit, ``scaled`` equals them only to rounding (see the module notes).
+    """
+
+    def __init__(self, task: AntsTask, policy: str = "climb", evaporation: str = "sweep",
+                 tree=None):
+        if policy not in POLICIES:
+            raise ValueError(f"unknown policy {policy!r} (known: {', '.join(POLICIES)})")
+        if (policy == "tree") != (tree is not None):
+            raise ValueError("policy 'tree' needs a tree, and only it takes one")
+        self.tree = None if tree is None else ant_tree(tree)
+        if self.tree is None:
+            self.program, self.needs_other = np.zeros((1, 4)), False
+        else:
+            self.program = INTERPRETER.compile_programs([self.tree], _PSET).packed
+            self.needs_other = needs_other_tie(self.tree)
+        if evaporation not in EVAPORATION_MODES:
+            raise ValueError(f"unknown evaporation mode {evaporation!r} "
+                             f"(known: {', '.join(EVAPORATION_MODES)})")
+        self.evaporation_mode = EVAPORATION_MODES.index(evaporation)
+        self.task = task
+        self.policy = POLICIES[policy]
+        self.wp = task.width + 2
+        self.hp = task.height + 2
+        self.nest_cell = self.cell(*task.nest)
+        self.food_cell = self.cell(*task.food)
+        self.offsets = np.array([dy * self.wp + dx for dx, dy in NEIGHBOURS], dtype=np.int64)
+        self.moves = np.array([(r // 3 - 1) * self.wp + (r % 3 - 1) for r in range(9)]
+                              + [0] * 7, dtype=np.int64)
+        self.blocked = np.ones((self.hp, self.wp), dtype=bool)
+        self.blocked[1:-1, 1:-1] = task.obstacle_mask()
+        self.reset(0)
+
+    def cell(self, x: int, y: int) -> int:
+        """Flat index of cell (x, y) in the padded grids."""
+        return (y + 1) * self.wp + (x + 1)
+
+    def reset(self, seed: int) -> None:
+        cells = self.hp * self.wp
+        blocks = (cells >> _BLOCK_SHIFT) + 1
+        # whole blocks of values, the tail past the last cell never read
+        self.pher = np.zeros(blocks << _VALUE_SHIFT, dtype=np.float64)
+        self._cell_values().reshape(cells, 2)[self.blocked.ravel()] = -np.inf
+        self.dirty = np.zeros(blocks, dtype=np.bool_)
+        self.stamps = np.zeros(self.dirty.shape[0], dtype=np.int64)
+        self.clock = 0
+        self.scale = 1.0
+        self.ants = np.full(self.task.ants, pack_ant(self.nest_cell, NO_HEADING, False, True),
+                            dtype=np.int64)
+        self.n_active = 0
+        self.delivered = 0
+        self.step_count = 0
+        self.rng_state = np.uint64(seed_state(seed))
+
+    def run(self, steps: int) -> np.ndarray:
+        """Advance ``steps`` steps; the total delivered after each of them (int64 array)."""
+        t = self.task
+        curve = np.empty(int(steps), dtype=np.int64)
+        self.n_active, self.delivered, self.clock, self.scale, state = run_steps(
+            self.pher, self.dirty, self.stamps, self.clock, self.scale, self.evaporation_mode,
+            self.ants, self.n_active,
+            int(steps), self.wp, self.offsets,
+            self.moves, self.nest_cell, self.food_cell, t.reward, t.cut_down, t.diagonal_factor,
+            t.evaporation, t.momentum, t.random_action, t.pheromones == "one", self.policy,
+            self.program, self.needs_other, self.rng_state, self.delivered, curve)
+        self.rng_state = np.uint64(state)  # stays uint64, so one compiled signature
+        self.step_count += int(steps)
+        return curve
+
+    # hand-built states (tests, experiments): the same three calls exist on ReferenceWorld
+    def set_grid(self, which: str, values) -> None:
+        """Overwrite ``"to_food"`` or ``"to_nest"`` with a ``[height, width]`` array
+        (obstacle cells stay blocked whatever ``values`` holds there)."""
+        g = {"to_food": TO_FOOD, "to_nest": TO_NEST}[which]
+        values = np.asarray(values, dtype=np.float64)
+        if values.shape != (self.task.height, self.task.width) or not (values >= 0).all():
+            raise ValueError("a grid is [height, width] of values >= 0")
+        self.sync()
+        grid = self._cell_values().reshape(self.hp, self.wp, 2)[:, :, g]
+        grid[1:-1, 1:-1] = values / self.scale
+        grid[self.blocked] = -np.inf
+        self.dirty[:] = True
+
+    def put_ant(self, i: int, xy, carrying: bool = False, last=None,
+                rewarded: bool = False) -> None:
+        """Place ant ``i`` on cell ``xy`` with its state; ``last``: its previous cell (a
+        neighbour or ``xy`` itself), None if it has not moved."""
+        if last is None:
+            heading = NO_HEADING
+        else:
+            dx, dy = xy[0] - last[0], xy[1] - last[1]
+            if max(abs(dx), abs(dy)) > 1:
+                raise ValueError("an ant's previous cell is a neighbour of its cell or the cell")
+            heading = heading_code(dx, dy)
+        self.ants[i] = pack_ant(self.cell(*xy), heading, carrying, rewarded)
+
+    def release(self, n: int) -> None:
+        """Make the first ``n`` ants active now (the schedule adds one more per step)."""
+        self.n_active = int(n)
+
+    def _cell_values(self) -> np.ndarray:
+        return self.pher[:2 * self.hp * self.wp]
+
+    def stored_grid(self, which: str) -> np.ndarray:
+        """The grid as stored: the values themselves, except in ``scaled`` mode, where they
+        are divided by ``scale`` (``[height, width]``, obstacles 0)."""
+        self.sync()
+        g = {"to_food": TO_FOOD, "to_nest": TO_NEST}[which]
+        grid = self._cell_values().reshape(self.hp, self.wp, 2)[1:-1, 1:-1, g].copy()
+        grid[np.isneginf(grid)] = 0.0
+        return grid
+
+    def sync(self) -> None:
+        """Apply the evaporation lazy mode has not applied yet (views call it)."""
+        sync_blocks(self.pher, self.stamps, self.dirty, self.clock, self.task.evaporation)
+
+    # views for tests, rendering and analysis: unpadded, indexed [y, x], obstacles 0
+    @property
+    def to_food(self) -> np.ndarray:
+        return self.stored_grid("to_food") * self.scale
+
+    @property
+    def to_nest(self) -> np.ndarray:
+        return self.stored_grid("to_nest") * self.scale
+
+    @property
+    def ant_xy(self) -> np.ndarray:
+        """``(ants, 2)`` int array of (x, y)."""
+        y, x = np.divmod(self.ants & _CELL_MASK, self.wp)
+        return np.stack([x - 1, y - 1], axis=1)
+
+    @property
+    def headings(self) -> np.ndarray:
+        """Heading codes: the last move (dx, dy) = (h % 3 - 1, h // 3 - 1); 9: none yet."""
+        return (self.ants >> _CELL_BITS) & 15
+
+    @property
+    def last_xy(self) -> np.ndarray:
+        """Previous cells (x, y); (-1, -1) for ants that have not acted yet."""
+        h = self.headings
+        out = self.ant_xy - np.stack([h % 3 - 1, h // 3 - 1], axis=1)
+        out[h == NO_HEADING] = -1
+        return out
+
+    @property
+    def carrying(self) -> np.ndarray:
+        return (self.ants & _CARRY) != 0
+
+    @property
+    def rewarded(self) -> np.ndarray:
+        return (self.ants & _REWARD) != 0
+
+
+__all__ = ["AntWorld", "CLIMB_TREE", "NEIGHBOURS", "POLICIES", "POLICY_CLIMB", "POLICY_TREE",
+           "TO_FOOD", "TO_NEST", "ant_tree", "run_steps", "tree_move"]
