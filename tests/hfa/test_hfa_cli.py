@@ -52,7 +52,7 @@ def test_every_hfa_flag_has_a_help_line_with_its_default(with_hfa):
 
 
 def test_bench_measures_the_automaton_against_random_trees(with_hfa, capsys):
-    assert main(["hfa", "bench", "--steps", "200", "--robots", "10", "--json"]) == 0
+    assert main(["bench", "--problem", "hfa", "--steps", "200", "--robots", "10", "--json"]) == 0
     out = json.loads(capsys.readouterr().out)
     assert out["automaton"] == "forager" and out["steps"] == 200
     assert out["episode_us_per_step"] > 0 and out["gp_episode_us_per_step"] > 0

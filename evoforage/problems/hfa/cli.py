@@ -219,7 +219,7 @@ def cmd_bench(args) -> int:
     if args.json:
         print_json(out)
         return 0
-    print(f"hfa bench: {out['automaton']} on {args.morphology}/{args.task}, {args.robots} robots, "
+    print(f"bench --problem hfa: {out['automaton']} on {args.morphology}/{args.task}, {args.robots} robots, "
           f"{out['steps']}-step episodes")
     print(f"  episode_us_per_step      {out['episode_us_per_step']:10.2f}")
     print(f"  gp_episode_us_per_step   {out['gp_episode_us_per_step']:10.2f}")
@@ -422,7 +422,7 @@ def cmd_compare(args) -> int:
 
 
 def add_bench_arguments(bench) -> None:
-    """``evoforage bench --problem hfa`` and ``evoforage hfa bench``."""
+    """``evoforage bench --problem hfa``."""
     bench.add_argument("--automaton", default="forager", help="automaton (default forager)")
     bench.add_argument("--morphology", default="3T", help="morphology (default 3T)")
     bench.add_argument("--task", default="medium", help="task (default medium)")
@@ -452,8 +452,6 @@ def register(subparsers) -> None:
     draw.add_argument("automaton", help="automaton YAML, or a library name")
     draw.add_argument("-o", "--output", required=True, help="the PNG to write")
     draw.set_defaults(func=cmd_draw)
-    add_bench_arguments(subparsers.add_parser(
-        "bench", help="episode cost of an automaton against random GP trees, in one run"))
     demo = subparsers.add_parser("demo", help="log a demonstrator automaton's transitions as "
                                               "samples [state, features, next state]")
     demo.add_argument("automaton", help="the demonstrator: automaton YAML or a library name")
