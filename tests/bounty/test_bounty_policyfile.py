@@ -115,3 +115,22 @@ def test_export_of_a_missing_run_is_exit_2(tmp_path, capsys, evolved):
     assert "run:9" in capsys.readouterr().err and not (tmp_path / "x.yaml").exists()
     assert main(["bounty", "run", "--method", f"file:{tmp_path / 'none.yaml'}",
                  "--steps", "100"]) == 2
+
+
+def test_the_shipped_general_policy_loads_and_plays():
+    """policies/general.yaml, the README's evolved policy, loads as a method and plays every
+    experiment; its formula is its tree's."""
+    from pathlib import Path
+
+    import yaml
+
+    from evoforage.problems.bounty.experiments import make_experiment
+    from evoforage.problems.bounty.formula import simplify
+    from evoforage.problems.bounty.simulator import simulate
+
+    path = Path(__file__).resolve().parents[2] / "policies" / "general.yaml"
+    data = yaml.safe_load(path.read_text())
+    assert data["formula"] == [simplify(t) for t in data["trees"]]
+    for name in ("static", "dynamic-tasks"):
+        result = simulate(make_experiment(name, steps=3000), f"file:{path}", seed=0)
+        assert 0 < result.mean_total_bounty < 10_000
