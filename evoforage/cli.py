@@ -84,7 +84,7 @@ def add_evolve_arguments(parser: argparse.ArgumentParser, plugin) -> None:
 
 # ---------------------------------------------------------------------------- sweep
 def cmd_sweep(args) -> int:
-    from evoforage.analysis.data import open_db, study_table
+    from evoforage.analysis.data import by_large_task, open_db, study_table
     from evoforage.config import load_yaml
     from evoforage.driver import create_run, summarise_run, sweep_plan
     from evoforage.problems import get_problem
@@ -126,7 +126,7 @@ def cmd_sweep(args) -> int:
     store.close()
     ids = [s["run_id"] for s in summaries]
     if plugin.name == "foraging":
-        table = study_table(open_db(args.db), ids).to_dict(orient="records")
+        table = by_large_task(study_table(open_db(args.db), ids)).to_dict(orient="records")
     else:  # every other problem: the mean and std of each configuration over its seeds
         from evoforage.analysis.report import group_rows, report_rows
 
@@ -171,15 +171,9 @@ def cmd_report(args) -> int:
             print(format_claims(claims))
         return 0
     if args.study:
-        from evoforage.analysis.data import open_db, study_table
+        from evoforage.analysis.data import by_large_task, open_db, study_table
 
-        table = study_table(open_db(args.db))
-        if not table.empty:
-            order = table[table.task == "large"].sort_values("team_mean", ascending=False)
-            rank = {m: i for i, m in enumerate(dict.fromkeys(order.morphology))}
-            table = table.sort_values(["morphology", "task"], key=lambda col: col.map(
-                rank).fillna(len(rank)) if col.name == "morphology" else col.map(
-                {"small": 0, "medium": 1, "large": 2}).fillna(3), kind="stable")
+        table = by_large_task(study_table(open_db(args.db)))
         if args.json:
             print_json(table.to_dict(orient="records"))
         else:

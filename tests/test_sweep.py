@@ -28,6 +28,10 @@ def test_sweep_runs_the_grid_then_skips_and_resumes(tmp_path, capsys):
     assert main(["report", "--study", "--db", str(db), "--json"]) == 0
     rows = json.loads(capsys.readouterr().out)
     assert {(r["morphology"], r["task"], r["runs"]) for r in rows} == {("1U", "small", 2), ("3U", "small", 2)}
+    # the sweep prints the study table in the same order as report --study
+    assert main(["sweep", str(study), "--db", str(db), "--quiet", "--json"]) == 0
+    assert [(r["morphology"], r["task"]) for r in json.loads(capsys.readouterr().out)["table"]] \
+        == [(r["morphology"], r["task"]) for r in rows]
 
 
 def test_bad_study_file_exits_2(tmp_path, capsys):

@@ -107,3 +107,15 @@ def study_table(conn: sqlite3.Connection, run_ids: list[int] | None = None) -> p
     if table.configuration.nunique() == table[["morphology", "task"]].drop_duplicates().shape[0]:
         table = table.drop(columns="configuration")  # nothing but morphology and task differs
     return table
+
+
+def by_large_task(table: pd.DataFrame) -> pd.DataFrame:
+    """The study table in the report's order: morphologies by their team fitness on the large
+    task (best first), tasks small, medium, large within each."""
+    if table.empty:
+        return table
+    order = table[table.task == "large"].sort_values("team_mean", ascending=False)
+    rank = {m: i for i, m in enumerate(dict.fromkeys(order.morphology))}
+    return table.sort_values(["morphology", "task"], key=lambda col: col.map(
+        rank).fillna(len(rank)) if col.name == "morphology" else col.map(
+        {"small": 0, "medium": 1, "large": 2}).fillna(3), kind="stable")
