@@ -40,6 +40,7 @@ class DemonstrationController(AutomatonController):
         super().__init__(nodes, layout)
         self.features, self.sample_rng, self.keep, self.noise = features, rng, keep, noise
         self.samples: list = []
+        self.clean_targets: list = []  # per sample, the next state before the noise
 
     def compiled_kernel(self):
         return None  # every transition is logged from Python
@@ -50,12 +51,14 @@ class DemonstrationController(AutomatonController):
             return nxt
         s = int(self.current[i, 0])
         n_states = len(self.nodes[0].behaviours)
+        clean = nxt
         if nxt != s and self.noise and n_states > 2 and self.sample_rng.random() < self.noise:
             others = [k for k in range(n_states) if k not in (s, nxt)]
             nxt = others[int(self.sample_rng.integers(len(others)))]
         if nxt != s or self.sample_rng.random() < self.keep:
             f = [float(self._feature(feat, i, 0, row, cache)) for feat in self.features]
             self.samples.append([s, f, int(nxt)])
+            self.clean_targets.append(int(clean))
         return nxt
 
 
