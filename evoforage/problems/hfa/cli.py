@@ -346,6 +346,63 @@ def cmd_learn_table(args) -> int:
     return 0
 
 
+def cmd_unlearn_table(args) -> int:
+    import numpy as np
+
+    from evoforage.problems.foraging.config import load_morphology, load_task, with_overrides
+    from evoforage.problems.foraging.world import ForagingWorld
+    from evoforage.problems.hfa.unlearn import COLUMNS, summarise, unlearning_table
+    from evoforage.progress import print_json
+
+    if not 0.0 <= args.keep <= 1.0:
+        raise ConfigError("--keep", None, "", "must be between 0 and 1")
+    if any(not 0.0 < e <= 1.0 for e in args.noise):
+        raise ConfigError("--noise", None, "", "each noise rate must be in (0, 1]")
+    morph = load_morphology(args.morphology)
+    nodes, layout = load_for(args.automaton, morph)
+    if len(nodes[0].behaviours) < 3:
+        raise ConfigError("<command line>", None, args.automaton,
+                          "a noisy demonstrator needs at least 3 root states (a wrong switch "
+                          "goes to a state other than the current and the right one)")
+    task = with_overrides(load_task(args.task), steps=args.steps, robots=args.robots)
+    seeds = list(range(1, args.seeds + 1))
+    rows = unlearning_table(nodes, layout, ForagingWorld(task, morph), args.noise, seeds,
+                            args.episodes, args.keep, args.max_depth, args.corrections,
+                            args.fitness_episodes)
+    summary = summarise(rows, args.noise)
+    if args.json:
+        print_json({"rows": rows, "summary": summary})
+        return 0
+    depth = "unpruned" if args.max_depth is None else f"max depth {args.max_depth}"
+    print(f"{nodes[0].automaton.name} demonstrating on {morph.name}/{task.name}, {task.robots} "
+          f"robots, {task.steps} steps, {args.episodes} demonstration episodes; decision trees "
+          f"({depth}); at most {args.corrections} corrective samples; team fitness over "
+          f"{args.fitness_episodes} episodes; seeds 1-{args.seeds}; mean ± std")
+    print("| noise | " + " | ".join(COLUMNS) + " |")
+    print("|---|" + "---|" * len(COLUMNS))
+    for noise in args.noise:
+        cells = {r["column"]: r for r in summary if r["noise"] == noise}
+        print(f"| {noise:g} accuracy | " + " | ".join(
+            f"{cells[c]['accuracy_mean']:.3f} ± {cells[c]['accuracy_std']:.3f}"
+            for c in COLUMNS) + " |")
+        print(f"| {noise:g} team fitness | " + " | ".join(
+            f"{cells[c]['team_fitness_mean']:.1f} ± {cells[c]['team_fitness_std']:.1f}"
+            for c in COLUMNS) + " |")
+    for noise in args.noise:
+        sel = [r for r in rows if r["noise"] == noise]
+        parts = [f"{sum(r['noisy_train'] for r in sel) / len(sel):.1f} noisy of "
+                 f"{sum(r['train'] for r in sel) / len(sel):.1f} training samples, "
+                 f"{sum(r['corrections'] for r in sel) / len(sel):.1f} corrections"]
+        for c in ("Metric", "Non-Metric"):
+            parts.append(f"{c} removed {sum(r['removals'][c]['removed'] for r in sel) / len(sel):.1f}"
+                         f" ({sum(r['removals'][c]['removed_noise'] for r in sel) / len(sel):.1f}"
+                         f" noisy)")
+        demo = [r["demonstrator_fitness"] for r in sel]
+        parts.append(f"demonstrator team fitness {np.mean(demo):.1f} ± {np.std(demo):.1f}")
+        print(f"noise {noise:g}, per seed: " + "; ".join(parts))
+    return 0
+
+
 def compare(tasks: list[str], seeds: list[int], morphology: str, automaton: str,
             population: int, generations: int, steps: int, robots: int, db: str) -> list[dict]:
     """Per task: (a) the hand-written automaton's team fitness on episodes ``seeds``; (b)
@@ -510,6 +567,29 @@ def register(subparsers) -> None:
                        help="GP generations per state (default 20)")
     table.add_argument("--json", action="store_true", help="print the rows as JSON")
     table.set_defaults(func=cmd_learn_table)
+    unl = subparsers.add_parser("unlearn-table", help="naive vs unlearned automata learnt from a "
+                                                      "noisy demonstrator and corrected")
+    unl.add_argument("--automaton", default="forager", help="the demonstrator (default forager)")
+    unl.add_argument("--morphology", default="3T", help="morphology (default 3T)")
+    unl.add_argument("--task", default="small", help="task (default small)")
+    unl.add_argument("--steps", type=positive_int, default=600,
+                     help="steps per episode (default 600)")
+    unl.add_argument("--robots", type=positive_int, default=8, help="robots (default 8)")
+    unl.add_argument("--episodes", type=positive_int, default=2,
+                     help="demonstration episodes per seed (default 2)")
+    unl.add_argument("--keep", type=float, default=0.02, help="probability of logging a step "
+                                                              "without a switch (default 0.02)")
+    unl.add_argument("--noise", type=float, nargs="+", default=[0.2, 0.05],
+                     help="demonstrator noise rates (default 0.2 0.05)")
+    unl.add_argument("--seeds", type=positive_int, default=10, help="seeds 1..N (default 10)")
+    unl.add_argument("--max-depth", type=positive_int,
+                     help="depth of the learned trees (default: unpruned)")
+    unl.add_argument("--corrections", type=positive_int, default=10,
+                     help="corrective samples kept per seed (default 10)")
+    unl.add_argument("--fitness-episodes", type=positive_int, default=2,
+                     help="episodes of each automaton's team fitness (default 2)")
+    unl.add_argument("--json", action="store_true", help="print the rows as JSON")
+    unl.set_defaults(func=cmd_unlearn_table)
     cmp_ = subparsers.add_parser("compare", help="hand-written automaton vs evolved transitions "
                                                  "vs plain GP, same evaluations")
     cmp_.add_argument("--tasks", nargs="+", default=["small", "medium", "large"],

@@ -94,6 +94,19 @@ class CorrectionController(AutomatonController):
         return nxt
 
 
+class FitnessController(AutomatonController):
+    """An automaton's episodes on the compiled kernel, or on the Python reference (same
+    semantics) when a rule is too long for the kernel's stack (deep unpruned trees)."""
+
+    def compiled_kernel(self):
+        try:
+            return super().compiled_kernel()
+        except ValueError as err:
+            if "too long" not in str(err):
+                raise
+            return None
+
+
 def automaton_of(data: dict, result: dict, name: str):
     """The learned hierarchy of a :func:`~.learn.learn_split` result."""
     from evoforage.problems.hfa.automaton import automaton_from_text, build_hierarchy
@@ -192,7 +205,7 @@ def repetition(demo_nodes, layout, world, seed: int, noise: float, episodes: int
         nodes = automaton_of(data, results[column], "learned")
         row["accuracy"][column] = results[column]["accuracy"]
         row["team_fitness"][column] = float(np.mean(
-            [world.run_episode(AutomatonController(nodes, layout), seed=s).team_fitness
+            [world.run_episode(FitnessController(nodes, layout), seed=s).team_fitness
              for s in fitness_seeds]))
     row["demonstrator_fitness"] = float(np.mean(
         [world.run_episode(AutomatonController(demo_nodes, layout), seed=s).team_fitness
