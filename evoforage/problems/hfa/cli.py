@@ -377,7 +377,8 @@ def cmd_unlearn_table(args) -> int:
     print(f"{nodes[0].automaton.name} demonstrating on {morph.name}/{task.name}, {task.robots} "
           f"robots, {task.steps} steps, {args.episodes} demonstration episodes; decision trees "
           f"({depth}); at most {args.corrections} corrective samples; team fitness over "
-          f"{args.fitness_episodes} episodes; seeds 1-{args.seeds}; mean ± std")
+          f"{args.fitness_episodes} episodes; seeds 1-{args.seeds}; mean ± sample std; "
+          f"p: two-sided Wilcoxon signed-rank over the paired seeds")
     print("| noise | " + " | ".join(COLUMNS) + " |")
     print("|---|" + "---|" * len(COLUMNS))
     for noise in args.noise:
@@ -388,6 +389,9 @@ def cmd_unlearn_table(args) -> int:
         print(f"| {noise:g} team fitness | " + " | ".join(
             f"{cells[c]['team_fitness_mean']:.1f} ± {cells[c]['team_fitness_std']:.1f}"
             for c in COLUMNS) + " |")
+        print(f"| {noise:g} p vs U+C+E (accuracy, fitness) | | | | " + " | ".join(
+            f"{cells[c]['accuracy_p']:.2f}, {cells[c]['team_fitness_p']:.2f}"
+            for c in ("Metric", "Non-Metric")) + " |")
     for noise in args.noise:
         sel = [r for r in rows if r["noise"] == noise]
         parts = [f"{sum(r['noisy_train'] for r in sel) / len(sel):.1f} noisy of "
@@ -398,7 +402,7 @@ def cmd_unlearn_table(args) -> int:
                          f" ({sum(r['removals'][c]['removed_noise'] for r in sel) / len(sel):.1f}"
                          f" noisy)")
         demo = [r["demonstrator_fitness"] for r in sel]
-        parts.append(f"demonstrator team fitness {np.mean(demo):.1f} ± {np.std(demo):.1f}")
+        parts.append(f"demonstrator team fitness {np.mean(demo):.1f} ± {np.std(demo, ddof=1) if len(demo) > 1 else 0.0:.1f}")
         print(f"noise {noise:g}, per seed: " + "; ".join(parts))
     return 0
 
@@ -586,8 +590,8 @@ def register(subparsers) -> None:
                      help="depth of the learned trees (default: unpruned)")
     unl.add_argument("--corrections", type=positive_int, default=10,
                      help="corrective samples kept per seed (default 10)")
-    unl.add_argument("--fitness-episodes", type=positive_int, default=2,
-                     help="episodes of each automaton's team fitness (default 2)")
+    unl.add_argument("--fitness-episodes", type=positive_int, default=5,
+                     help="episodes of each automaton's team fitness (default 5)")
     unl.add_argument("--json", action="store_true", help="print the rows as JSON")
     unl.set_defaults(func=cmd_unlearn_table)
     cmp_ = subparsers.add_parser("compare", help="hand-written automaton vs evolved transitions "

@@ -226,15 +226,23 @@ def unlearning_table(demo_nodes, layout, world, noises: list[float], seeds: list
 
 
 def summarise(rows: list[dict], noises: list[float]) -> list[dict]:
-    """Per noise rate and column: mean and std of held-out accuracy and team fitness."""
+    """Per noise rate and column: mean and sample standard deviation of held-out accuracy and
+    team fitness; for Metric and Non-Metric, the two-sided Wilcoxon signed-rank p-value against
+    the naive ``U+C+E`` over the paired seeds (1 when every pair is equal)."""
+    from evoforage.learning.table import _wilcoxon
+
     out = []
     for noise in noises:
         sel = [r for r in rows if r["noise"] == noise]
+        values = {key: {c: np.array([r[key][c] for r in sel]) for c in COLUMNS}
+                  for key in ("accuracy", "team_fitness")}
         for column in COLUMNS:
-            acc = [r["accuracy"][column] for r in sel]
-            fit = [r["team_fitness"][column] for r in sel]
-            out.append({"noise": noise, "column": column,
-                        "accuracy_mean": float(np.mean(acc)), "accuracy_std": float(np.std(acc)),
-                        "team_fitness_mean": float(np.mean(fit)),
-                        "team_fitness_std": float(np.std(fit))})
+            cell = {"noise": noise, "column": column}
+            for key, by_column in values.items():
+                v = by_column[column]
+                cell[f"{key}_mean"] = float(v.mean())
+                cell[f"{key}_std"] = float(v.std(ddof=1)) if len(v) > 1 else 0.0
+                if column in FLAVOUR_OF:
+                    cell[f"{key}_p"] = _wilcoxon(v, by_column["U+C+E"])
+            out.append(cell)
     return out
