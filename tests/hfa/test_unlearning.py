@@ -172,3 +172,27 @@ def test_unlearn_table_refuses_bad_input_with_one_line(with_hfa, tmp_path, capsy
         assert main(["hfa", "unlearn-table", *argv]) == 2, argv
         err = capsys.readouterr().err
         assert len(err.strip().splitlines()) == 1 and "Traceback" not in err, (argv, err)
+
+
+def test_learn_with_unlearning_from_the_command_line(with_hfa, tmp_path, capsys):
+    samples = tmp_path / "noisy.json"
+    assert main(["hfa", "demo", "forager", "3T", "-o", str(samples), "--steps", "300",
+                 "--robots", "6", "--noise", "0.5", "--keep", "0.05"]) == 0
+    out = tmp_path / "unlearned.yaml"
+    capsys.readouterr()
+    assert main(["hfa", "learn", str(samples), "-o", str(out), "--unlearn", "non-metric",
+                 "--corrections", "5", "--json"]) == 0
+    summary = json.loads(capsys.readouterr().out)
+    assert summary["unlearn"] == "non-metric" and summary["demonstrator"] == "forager"
+    assert summary["corrections"] == min(5, summary["disagreements"])
+    assert summary["corrections"] > 0            # a model learnt from a noisy demonstrator errs
+    # (S − N) ∪ C: the training set lost the removed samples and gained the corrections
+    assert summary["train"] == (summary["samples"] - summary["test"] - summary["removed"]
+                                + summary["corrections"])
+    assert automaton_from_text(out.read_text(), "unlearned").state_names[0] == "search"
+    assert main(["hfa", "learn", str(samples), "-o", str(out), "--unlearn", "metric",
+                 "--learner", "gp"]) == 2
+    assert main(["hfa", "learn", str(samples), "-o", str(out), "--unlearn", "metric",
+                 "--demonstrator", "wander"]) == 2
+    err = capsys.readouterr().err
+    assert "Traceback" not in err and len(err.strip().splitlines()) == 2

@@ -281,7 +281,10 @@ def cmd_learn(args) -> int:
         fit = fit_tree(args.max_depth, args.seed)
     else:
         fit = fit_gp(args.population, args.generations, args.max_depth, args.seed)
-    result = learn(data, fit, args.seed, args.test_fraction)
+    if args.unlearn is None:
+        result = learn(data, fit, args.seed, args.test_fraction)
+    else:
+        result = learn_unlearning(data, fit, args)
     name = args.name or Path(args.output).stem
     text = learned_yaml(data, result, name, "decision trees" if args.learner == "tree" else "GP")
     automaton_from_text(text, name)  # what is written loads
@@ -294,13 +297,64 @@ def cmd_learn(args) -> int:
                "train": result["train"],
                "test": result["test"], "accuracy": result["accuracy"],
                "states": [data["states"][s] for s in result["used"]]}
+    if args.unlearn is not None:
+        summary.update(result["unlearning"])
     if args.json:
         print_json(summary)
     else:
         acc = "n/a" if result["accuracy"] is None else f"{result['accuracy']:.3f}"
         print(f"learned {name} from {result['train']} samples (held-out {result['test']}, "
               f"accuracy {acc}); states {', '.join(summary['states'])}; wrote {args.output}")
+        if args.unlearn is not None:
+            u = result["unlearning"]
+            before, naive = (("n/a" if v is None else f"{v:.3f}")
+                             for v in (u["accuracy_before"], u["accuracy_naive"]))
+            print(f"  {u['corrections']} corrective samples (of {u['disagreements']} "
+                  f"disagreements with {u['demonstrator']}); {args.unlearn} unlearning removed "
+                  f"{u['removed']} samples; accuracy before correction {before}, naive "
+                  f"(samples + corrections) {naive}")
     return 0
+
+
+def learn_unlearning(data: dict, fit, args) -> dict:
+    """``hfa learn --unlearn``: learn, run the learned automaton one episode (seed ``--seed``)
+    in the samples' world, take up to ``--corrections`` corrective samples from the
+    demonstrator, unlearn per state and re-learn (:mod:`.unlearn`)."""
+    import zlib
+
+    from evoforage.engine.rng import evaluation_seed, run_generator
+    from evoforage.problems.foraging.config import load_morphology, load_task
+    from evoforage.problems.foraging.world import ForagingWorld
+    from evoforage.problems.hfa.features import gp_features, gp_name
+    from evoforage.problems.hfa.learn import learn_split, split
+    from evoforage.problems.hfa.unlearn import draw_corrections, unlearned_train
+
+    if args.learner != "tree":
+        raise ConfigError("--unlearn", None, "", "unlearning needs --learner tree")
+    morph = load_morphology(data.get("morphology", "3T"))
+    demonstrator = args.demonstrator or data["skeleton"]
+    demo_nodes, layout = load_for(demonstrator, morph)
+    if demo_nodes[0].automaton.state_names != data["states"]:
+        raise ConfigError("--demonstrator", None, "", f"{demonstrator}'s root states "
+                          f"{demo_nodes[0].automaton.state_names} are not the samples' "
+                          f"{data['states']}")
+    features = gp_features(layout)
+    if [gp_name(f) for f in features] != data["features"]:
+        raise ConfigError(args.samples, None, "features", f"not the features of {morph.name}")
+    world = ForagingWorld(load_task(data.get("task", "small")), morph)
+    rng = run_generator(evaluation_seed(args.seed, zlib.crc32(b"hfa learn --unlearn"), 0))
+    train, test = split(data["samples"], args.test_fraction, args.seed)
+    learned = learn_split(data, fit, train, test)
+    fixes, found = draw_corrections(data, learned, demo_nodes, layout, world, args.seed,
+                                    args.corrections, rng, features)
+    kept, removed = unlearned_train(data, train, fixes, args.unlearn, args.max_depth, args.seed)
+    result = learn_split(data, fit, kept, test)
+    result["unlearning"] = {
+        "unlearn": args.unlearn, "demonstrator": demo_nodes[0].automaton.name,
+        "disagreements": found, "corrections": len(fixes), "removed": len(removed),
+        "accuracy_before": learned["accuracy"],
+        "accuracy_naive": learn_split(data, fit, train + fixes, test)["accuracy"]}
+    return result
 
 
 def cmd_learn_table(args) -> int:
@@ -402,7 +456,8 @@ def cmd_unlearn_table(args) -> int:
                          f" ({sum(r['removals'][c]['removed_noise'] for r in sel) / len(sel):.1f}"
                          f" noisy)")
         demo = [r["demonstrator_fitness"] for r in sel]
-        parts.append(f"demonstrator team fitness {np.mean(demo):.1f} ± {np.std(demo, ddof=1) if len(demo) > 1 else 0.0:.1f}")
+        spread = float(np.std(demo, ddof=1)) if len(demo) > 1 else 0.0
+        parts.append(f"demonstrator team fitness {np.mean(demo):.1f} ± {spread:.1f}")
         print(f"noise {noise:g}, per seed: " + "; ".join(parts))
     return 0
 
@@ -549,6 +604,13 @@ def register(subparsers) -> None:
                        help="fraction held out for the accuracy (default 0.3)")
     learn.add_argument("--seed", type=seed_type, default=1, help="seed of the split and the "
                                                                  "trees (default 1)")
+    learn.add_argument("--unlearn", choices=["metric", "non-metric"],
+                       help="correct the learned automaton with the demonstrator and unlearn "
+                            "(Sullivan & Luke's flavours; default: off)")
+    learn.add_argument("--demonstrator", help="with --unlearn: the clean demonstrator "
+                                              "(default: the samples' skeleton)")
+    learn.add_argument("--corrections", type=positive_int, default=10,
+                       help="with --unlearn: corrective samples kept (default 10)")
     learn.add_argument("--json", action="store_true", help="print one JSON object")
     learn.set_defaults(func=cmd_learn)
     table = subparsers.add_parser("learn-table", help="held-out accuracy and foraging fitness "

@@ -123,6 +123,17 @@ def collect_corrections(learned_nodes, demo_nodes, layout, world, seed: int, fea
     return c.corrections
 
 
+def draw_corrections(data: dict, learned: dict, demo_nodes, layout, world, episode_seed: int,
+                     limit: int, rng: np.random.Generator, features: list) -> tuple[list, int]:
+    """Up to ``limit`` corrections, drawn uniformly with ``rng``, of one episode of the
+    automaton ``learned`` (a :func:`~.learn.learn_split` result), in time order; and how many
+    there were."""
+    found = collect_corrections(automaton_of(data, learned, "learned"), demo_nodes, layout,
+                                world, episode_seed, features, data["states"])
+    pick = sorted(rng.permutation(len(found))[:limit].tolist())
+    return [found[k] for k in pick], len(found)
+
+
 def scale_unit(X: np.ndarray, rows: np.ndarray) -> np.ndarray:
     lo, span = rows.min(axis=0), rows.max(axis=0) - rows.min(axis=0)
     return (X - lo) / np.where(span > 0, span, 1.0)
@@ -182,11 +193,8 @@ def repetition(demo_nodes, layout, world, seed: int, noise: float, episodes: int
     noisy = {k for k, (r, t, _) in enumerate(train_t) if r[2] != t}
     fit = fit_tree(max_depth, seed)
     learned = learn_split(data, fit, train, test)
-    names = data["states"]
-    found = collect_corrections(automaton_of(data, learned, "learned"), demo_nodes, layout,
-                                world, 100 * seed + 50, features, names)
-    pick = sorted(rng.permutation(len(found))[:corrections].tolist())
-    fixes = [found[k] for k in pick]
+    fixes, found = draw_corrections(data, learned, demo_nodes, layout, world, 100 * seed + 50,
+                                    corrections, rng, features)
     results = {"U+E": learned,
                "U+C": learn_split(data, fit, [[r[0], r[1], t] for r, t, _ in train_t] + fixes,
                                   test),
@@ -198,7 +206,7 @@ def repetition(demo_nodes, layout, world, seed: int, noise: float, episodes: int
         removals[column] = {"removed": len(removed),
                             "removed_noise": sum(1 for k in removed if k in noisy)}
     row = {"seed": seed, "noise": noise, "samples": len(samples), "train": len(train),
-           "noisy_train": len(noisy), "disagreements": len(found), "corrections": len(fixes),
+           "noisy_train": len(noisy), "disagreements": found, "corrections": len(fixes),
            "removals": removals, "accuracy": {}, "team_fitness": {}}
     fitness_seeds = [100 * seed + 60 + k for k in range(fitness_episodes)]
     for column in COLUMNS:
