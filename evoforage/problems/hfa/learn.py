@@ -5,7 +5,8 @@ step of a robot's root automaton its state ``s``, its features ``f`` (the same l
 trees read, :func:`~.features.gp_features`) and the next state ``s'`` are logged: at every
 switch, and at non-switch steps with probability ``keep`` (the trainer's "keep doing this").
 With ``noise`` > 0 a switch goes, with that probability, to a uniformly drawn other state
-instead (a trainer's mistake): the robot makes it and the sample records it. Sub-automata
+instead (a trainer's mistake): the robot makes it and the sample records it (the controller
+keeps the clean next state of each sample aside, ``clean_targets``, for scoring). Sub-automata
 are trained on their own (train ``wander`` and ``goto`` first, then the forager on top):
 only the root's transitions are logged.
 
