@@ -281,7 +281,10 @@ def cmd_learn(args) -> int:
         fit = fit_tree(args.max_depth, args.seed)
     else:
         fit = fit_gp(args.population, args.generations, args.max_depth, args.seed)
-    result = learn(data, fit, args.seed, args.test_fraction)
+    if args.unlearn is None:
+        result = learn(data, fit, args.seed, args.test_fraction)
+    else:
+        result = learn_unlearning(data, fit, args)
     name = args.name or Path(args.output).stem
     text = learned_yaml(data, result, name, "decision trees" if args.learner == "tree" else "GP")
     automaton_from_text(text, name)  # what is written loads
@@ -294,13 +297,64 @@ def cmd_learn(args) -> int:
                "train": result["train"],
                "test": result["test"], "accuracy": result["accuracy"],
                "states": [data["states"][s] for s in result["used"]]}
+    if args.unlearn is not None:
+        summary.update(result["unlearning"])
     if args.json:
         print_json(summary)
     else:
         acc = "n/a" if result["accuracy"] is None else f"{result['accuracy']:.3f}"
         print(f"learned {name} from {result['train']} samples (held-out {result['test']}, "
               f"accuracy {acc}); states {', '.join(summary['states'])}; wrote {args.output}")
+        if args.unlearn is not None:
+            u = result["unlearning"]
+            before, naive = (("n/a" if v is None else f"{v:.3f}")
+                             for v in (u["accuracy_before"], u["accuracy_naive"]))
+            print(f"  {u['corrections']} corrective samples (of {u['disagreements']} "
+                  f"disagreements with {u['demonstrator']}); {args.unlearn} unlearning removed "
+                  f"{u['removed']} samples; accuracy before correction {before}, naive "
+                  f"(samples + corrections) {naive}")
     return 0
+
+
+def learn_unlearning(data: dict, fit, args) -> dict:
+    """``hfa learn --unlearn``: learn, run the learned automaton one episode (seed ``--seed``)
+    in the samples' world, take up to ``--corrections`` corrective samples from the
+    demonstrator, unlearn per state and re-learn (:mod:`.unlearn`)."""
+    import zlib
+
+    from evoforage.engine.rng import evaluation_seed, run_generator
+    from evoforage.problems.foraging.config import load_morphology, load_task
+    from evoforage.problems.foraging.world import ForagingWorld
+    from evoforage.problems.hfa.features import gp_features, gp_name
+    from evoforage.problems.hfa.learn import learn_split, split
+    from evoforage.problems.hfa.unlearn import draw_corrections, unlearned_train
+
+    if args.learner != "tree":
+        raise ConfigError("--unlearn", None, "", "unlearning needs --learner tree")
+    morph = load_morphology(data.get("morphology", "3T"))
+    demonstrator = args.demonstrator or data["skeleton"]
+    demo_nodes, layout = load_for(demonstrator, morph)
+    if demo_nodes[0].automaton.state_names != data["states"]:
+        raise ConfigError("--demonstrator", None, "", f"{demonstrator}'s root states "
+                          f"{demo_nodes[0].automaton.state_names} are not the samples' "
+                          f"{data['states']}")
+    features = gp_features(layout)
+    if [gp_name(f) for f in features] != data["features"]:
+        raise ConfigError(args.samples, None, "features", f"not the features of {morph.name}")
+    world = ForagingWorld(load_task(data.get("task", "small")), morph)
+    rng = run_generator(evaluation_seed(args.seed, zlib.crc32(b"hfa learn --unlearn"), 0))
+    train, test = split(data["samples"], args.test_fraction, args.seed)
+    learned = learn_split(data, fit, train, test)
+    fixes, found = draw_corrections(data, learned, demo_nodes, layout, world, args.seed,
+                                    args.corrections, rng, features)
+    kept, removed = unlearned_train(data, train, fixes, args.unlearn, args.max_depth, args.seed)
+    result = learn_split(data, fit, kept, test)
+    result["unlearning"] = {
+        "unlearn": args.unlearn, "demonstrator": demo_nodes[0].automaton.name,
+        "disagreements": found, "corrections": len(fixes), "removed": len(removed),
+        "accuracy_before": learned["accuracy"],
+        "accuracy_naive": learn_split(data, fit, train + fixes, test)["accuracy"]}
+    return result
 
 
 def cmd_learn_table(args) -> int:
@@ -343,6 +397,68 @@ def cmd_learn_table(args) -> int:
         print(f"| {r['learner']} | {r['samples']} | {r['accuracy_mean']:.3f} ± "
               f"{r['accuracy_std']:.3f} | {r['team_fitness_mean']:.1f} ± "
               f"{r['team_fitness_std']:.1f} |")
+    return 0
+
+
+def cmd_unlearn_table(args) -> int:
+    import numpy as np
+
+    from evoforage.problems.foraging.config import load_morphology, load_task, with_overrides
+    from evoforage.problems.foraging.world import ForagingWorld
+    from evoforage.problems.hfa.unlearn import COLUMNS, summarise, unlearning_table
+    from evoforage.progress import print_json
+
+    if not 0.0 <= args.keep <= 1.0:
+        raise ConfigError("--keep", None, "", "must be between 0 and 1")
+    if any(not 0.0 < e <= 1.0 for e in args.noise):
+        raise ConfigError("--noise", None, "", "each noise rate must be in (0, 1]")
+    morph = load_morphology(args.morphology)
+    nodes, layout = load_for(args.automaton, morph)
+    if len(nodes[0].behaviours) < 3:
+        raise ConfigError("<command line>", None, args.automaton,
+                          "a noisy demonstrator needs at least 3 root states (a wrong switch "
+                          "goes to a state other than the current and the right one)")
+    task = with_overrides(load_task(args.task), steps=args.steps, robots=args.robots)
+    seeds = list(range(1, args.seeds + 1))
+    rows = unlearning_table(nodes, layout, ForagingWorld(task, morph), args.noise, seeds,
+                            args.episodes, args.keep, args.max_depth, args.corrections,
+                            args.fitness_episodes)
+    summary = summarise(rows, args.noise)
+    if args.json:
+        print_json({"rows": rows, "summary": summary})
+        return 0
+    depth = "unpruned" if args.max_depth is None else f"max depth {args.max_depth}"
+    print(f"{nodes[0].automaton.name} demonstrating on {morph.name}/{task.name}, {task.robots} "
+          f"robots, {task.steps} steps, {args.episodes} demonstration episodes; decision trees "
+          f"({depth}); at most {args.corrections} corrective samples; team fitness over "
+          f"{args.fitness_episodes} episodes; seeds 1-{args.seeds}; mean ± sample std; "
+          f"p: two-sided Wilcoxon signed-rank over the paired seeds")
+    print("| noise | " + " | ".join(COLUMNS) + " |")
+    print("|---|" + "---|" * len(COLUMNS))
+    for noise in args.noise:
+        cells = {r["column"]: r for r in summary if r["noise"] == noise}
+        print(f"| {noise:g} accuracy | " + " | ".join(
+            f"{cells[c]['accuracy_mean']:.3f} ± {cells[c]['accuracy_std']:.3f}"
+            for c in COLUMNS) + " |")
+        print(f"| {noise:g} team fitness | " + " | ".join(
+            f"{cells[c]['team_fitness_mean']:.1f} ± {cells[c]['team_fitness_std']:.1f}"
+            for c in COLUMNS) + " |")
+        print(f"| {noise:g} p vs U+C+E (accuracy, fitness) | | | | " + " | ".join(
+            f"{cells[c]['accuracy_p']:.2f}, {cells[c]['team_fitness_p']:.2f}"
+            for c in ("Metric", "Non-Metric")) + " |")
+    for noise in args.noise:
+        sel = [r for r in rows if r["noise"] == noise]
+        parts = [f"{sum(r['noisy_train'] for r in sel) / len(sel):.1f} noisy of "
+                 f"{sum(r['train'] for r in sel) / len(sel):.1f} training samples, "
+                 f"{sum(r['corrections'] for r in sel) / len(sel):.1f} corrections"]
+        for c in ("Metric", "Non-Metric"):
+            parts.append(f"{c} removed {sum(r['removals'][c]['removed'] for r in sel) / len(sel):.1f}"
+                         f" ({sum(r['removals'][c]['removed_noise'] for r in sel) / len(sel):.1f}"
+                         f" noisy)")
+        demo = [r["demonstrator_fitness"] for r in sel]
+        spread = float(np.std(demo, ddof=1)) if len(demo) > 1 else 0.0
+        parts.append(f"demonstrator team fitness {np.mean(demo):.1f} ± {spread:.1f}")
+        print(f"noise {noise:g}, per seed: " + "; ".join(parts))
     return 0
 
 
@@ -488,6 +604,13 @@ def register(subparsers) -> None:
                        help="fraction held out for the accuracy (default 0.3)")
     learn.add_argument("--seed", type=seed_type, default=1, help="seed of the split and the "
                                                                  "trees (default 1)")
+    learn.add_argument("--unlearn", choices=["metric", "non-metric"],
+                       help="correct the learned automaton with the demonstrator and unlearn "
+                            "(Sullivan & Luke's flavours; default: off)")
+    learn.add_argument("--demonstrator", help="with --unlearn: the clean demonstrator "
+                                              "(default: the samples' skeleton)")
+    learn.add_argument("--corrections", type=positive_int, default=10,
+                       help="with --unlearn: corrective samples kept (default 10)")
     learn.add_argument("--json", action="store_true", help="print one JSON object")
     learn.set_defaults(func=cmd_learn)
     table = subparsers.add_parser("learn-table", help="held-out accuracy and foraging fitness "
@@ -510,6 +633,29 @@ def register(subparsers) -> None:
                        help="GP generations per state (default 20)")
     table.add_argument("--json", action="store_true", help="print the rows as JSON")
     table.set_defaults(func=cmd_learn_table)
+    unl = subparsers.add_parser("unlearn-table", help="naive vs unlearned automata learnt from a "
+                                                      "noisy demonstrator and corrected")
+    unl.add_argument("--automaton", default="forager", help="the demonstrator (default forager)")
+    unl.add_argument("--morphology", default="3T", help="morphology (default 3T)")
+    unl.add_argument("--task", default="small", help="task (default small)")
+    unl.add_argument("--steps", type=positive_int, default=600,
+                     help="steps per episode (default 600)")
+    unl.add_argument("--robots", type=positive_int, default=8, help="robots (default 8)")
+    unl.add_argument("--episodes", type=positive_int, default=2,
+                     help="demonstration episodes per seed (default 2)")
+    unl.add_argument("--keep", type=float, default=0.02, help="probability of logging a step "
+                                                              "without a switch (default 0.02)")
+    unl.add_argument("--noise", type=float, nargs="+", default=[0.2, 0.05],
+                     help="demonstrator noise rates (default 0.2 0.05)")
+    unl.add_argument("--seeds", type=positive_int, default=10, help="seeds 1..N (default 10)")
+    unl.add_argument("--max-depth", type=positive_int,
+                     help="depth of the learned trees (default: unpruned)")
+    unl.add_argument("--corrections", type=positive_int, default=10,
+                     help="corrective samples kept per seed (default 10)")
+    unl.add_argument("--fitness-episodes", type=positive_int, default=5,
+                     help="episodes of each automaton's team fitness (default 5)")
+    unl.add_argument("--json", action="store_true", help="print the rows as JSON")
+    unl.set_defaults(func=cmd_unlearn_table)
     cmp_ = subparsers.add_parser("compare", help="hand-written automaton vs evolved transitions "
                                                  "vs plain GP, same evaluations")
     cmp_.add_argument("--tasks", nargs="+", default=["small", "medium", "large"],
