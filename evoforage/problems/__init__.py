@@ -149,6 +149,26 @@ class ProblemPlugin:
             trees.append(tree)
         return trees
 
+    def best_recorded(self, store, run_id: int, experiment: ExperimentBase,
+                      column: str = "fitness") -> tuple[dict, list[list]]:
+        """The run's best successful evaluation by ``column`` (``fitness`` or
+        ``team_fitness``) and, for each of its members, that individual's parsed trees: what a
+        replay runs again on the evaluation's own seed."""
+        from evoforage.errors import StoreError
+
+        best = store.best_evaluation(run_id, column)
+        if best is None:
+            raise StoreError(f"run {run_id} has no successful evaluation to replay")
+        stored = store.individuals(run_id, best["generation"])
+        try:
+            texts = [stored[m] for m in best["members"]]
+        except (KeyError, TypeError):
+            raise StoreError(f"run {run_id}: table evaluations: members {best['members']} of "
+                             f"generation {best['generation']} are not individuals of it") from None
+        where = f"run {run_id}: table individuals: generation {best['generation']}"
+        return best, [self.stored_trees(experiment, text, f"{where} #{m}")
+                      for text, m in zip(texts, best["members"])]
+
     def describe_trees(self, experiment: ExperimentBase, trees: list) -> list[str] | None:
         """A readable form of each of an individual's trees for ``show`` (a formula, say);
         ``None`` where the tree itself is the readable form."""

@@ -39,17 +39,10 @@ class AntsPlugin(ProblemPlugin):
 
     def replay(self, store, run_id: int, exp: AntsExperiment) -> dict:
         """Re-run the run's best recorded evaluation (its tree, world and seed)."""
-        from evoforage.errors import StoreError
         from evoforage.problems.ants.problem import evaluate_ants
 
-        best = store.best_evaluation(run_id)
-        if best is None:
-            raise StoreError(f"run {run_id} has no successful evaluation to replay")
-        tree = store.individuals(run_id, best["generation"]).get(best["members"][0])
-        if tree is None:
-            raise StoreError(f"run {run_id}: table evaluations: member {best['members'][0]} is "
-                             f"not an individual of generation {best['generation']}")
-        (parsed,) = self.stored_trees(exp, tree, f"run {run_id}: table individuals")
+        best, members = self.best_recorded(store, run_id, exp)
+        (parsed,) = members[0]
         steps = int(best["metrics"].get("steps", exp.steps))
         result = evaluate_ants({"tree": str(parsed), "task": exp.task.model_dump(mode="json"),
                                 "steps": steps, "seed": best["seed"]})

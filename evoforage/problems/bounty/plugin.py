@@ -46,19 +46,11 @@ class BountyPlugin(ProblemPlugin):
         return BountyProblem(exp)
 
     def replay(self, store, run_id: int, exp: BountyExperiment) -> dict:
-        import json
-
-        from evoforage.errors import StoreError
         from evoforage.problems.bounty.problem import evaluate_policy
 
-        best = store.best_evaluation(run_id)
-        if best is None:
-            raise StoreError(f"run {run_id} has no successful evaluation to replay")
-        tree = store.individuals(run_id, best["generation"]).get(best["members"][0])
-        if tree is None:
-            raise StoreError(f"run {run_id}: table evaluations: member {best['members'][0]} is "
-                             f"not an individual of generation {best['generation']}")
-        trees = json.loads(tree) if tree.startswith("[") else tree
+        best, members = self.best_recorded(store, run_id, exp)
+        trees = [str(t) for t in members[0]]
+        trees = trees[0] if len(trees) == 1 else trees
         result = evaluate_policy({"trees": trees, "experiment": best["metrics"]["experiment"],
                                   "steps": best["metrics"]["steps"], "seed": best["seed"],
                                   "max_depth": exp.gp.max_depth, "normalise": exp.normalise})

@@ -15,21 +15,10 @@ def replay_best_team(store, run_id: int, exp):
     from evoforage.problems.foraging.config import morphology_from_text
     from evoforage.problems.foraging.controllers import TreeTeamController
 
-    best = store.best_evaluation(run_id, "team_fitness")
-    if best is None:
-        raise StoreError(f"run {run_id} has no successful evaluation to replay")
     from evoforage.problems import get_problem
 
-    trees = store.individuals(run_id, best["generation"])
-    try:
-        team = [trees[m] for m in best["members"]]
-    except (KeyError, TypeError):
-        raise StoreError(f"run {run_id}: table evaluations: members {best['members']} of "
-                         f"generation {best['generation']} are not individuals of it") from None
-    plugin = get_problem("foraging")
-    team = [str(plugin.stored_trees(exp, t, f"run {run_id}: table individuals: generation "
-                                            f"{best['generation']} #{m}")[0])
-            for t, m in zip(team, best["members"])]
+    best, members = get_problem("foraging").best_recorded(store, run_id, exp, "team_fitness")
+    team = [str(trees[0]) for trees in members]
     morph = morphology_from_text(exp.morphology_yaml, exp.morphology_name)
     # a homogeneous team's one genotype, or a heterogeneous team, over every robot
     team = [team[i % len(team)] for i in range(exp.task.robots)]

@@ -55,20 +55,10 @@ class HfaPlugin(ProblemPlugin):
 
     def replay(self, store, run_id: int, exp: HfaExperiment) -> dict:
         """Re-run the run's best recorded team (by team fitness) on its episode seed."""
-        from evoforage.errors import StoreError
         from evoforage.problems.hfa.problem import evaluate_team
 
-        best = store.best_evaluation(run_id, "team_fitness")
-        if best is None:
-            raise StoreError(f"run {run_id} has no successful evaluation to replay")
-        stored = store.individuals(run_id, best["generation"])
-        try:
-            texts = [stored[m] for m in best["members"]]
-        except (KeyError, TypeError):
-            raise StoreError(f"run {run_id}: table evaluations: members {best['members']} of "
-                             f"generation {best['generation']} are not individuals of it") from None
-        where = f"run {run_id}: table individuals: generation {best['generation']}"
-        trees = [[str(t) for t in self.stored_trees(exp, text, where)] for text in texts]
+        best, members = self.best_recorded(store, run_id, exp, "team_fitness")
+        trees = [[str(t) for t in member] for member in members]
         problem = self.make_problem(exp)
         out = evaluate_team({"world": problem.world_spec, "seed": int(best["seed"]),
                              "trees": trees})
