@@ -26,15 +26,7 @@ class ForagingPlugin(ProblemPlugin):
         parser.add_argument("morphology", nargs="?",
                             help="morphology YAML, or a shipped name (1U 1T 3U 3T 8U 8T 4U3T "
                                  "4U4T; case-insensitive)")
-        parser.add_argument("--task", help="small | medium | large | TASK.yaml (default small)")
-        parser.add_argument("--steps", type=_positive, help="episode step limit (default: the "
-                                                            "preset's, else the task's)")
-        parser.add_argument("--robots", type=_positive, help="robots per team (default: the "
-                                                             "preset's, else the task's)")
-        parser.add_argument("--teams", choices=["heterogeneous", "homogeneous"],
-                            help="team composition (default heterogeneous)")
-        parser.add_argument("--selection", choices=["individual", "team"],
-                            help="level of selection (default individual)")
+        add_team_arguments(parser, "heterogeneous")
 
     def resolve(self, config_file: str | None, options: dict[str, Any]) -> ForagingExperiment:
         return resolve_experiment(
@@ -87,3 +79,16 @@ class ForagingPlugin(ProblemPlugin):
         from evoforage.problems.foraging.cli import register
 
         register(subparsers)
+
+
+def add_team_arguments(parser, composition: str) -> None:
+    """The flags of a team in the foraging world: task, episode length, robots, teams."""
+    parser.add_argument("--task", help="small | medium | large | TASK.yaml (default small)")
+    parser.add_argument("--steps", type=_positive, help="episode step limit (default: the "
+                                                        "preset's, else the task's)")
+    parser.add_argument("--robots", type=_positive, help="robots per team (default: the "
+                                                         "preset's, else the task's)")
+    parser.add_argument("--teams", choices=["heterogeneous", "homogeneous"],
+                        help=f"team composition (default {composition})")
+    parser.add_argument("--selection", choices=["individual", "team"],
+                        help="level of selection (default individual)")

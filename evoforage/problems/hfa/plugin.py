@@ -6,8 +6,8 @@ from __future__ import annotations
 
 from typing import Any
 
-from evoforage.argtypes import positive_int
 from evoforage.problems import ProblemPlugin
+from evoforage.problems.foraging.plugin import add_team_arguments
 from evoforage.problems.hfa.problem import PRESETS, HfaExperiment, HfaProblem, resolve_experiment
 
 
@@ -27,15 +27,7 @@ class HfaPlugin(ProblemPlugin):
                                  "must be ones its sensors give, e.g. 3T for the forager)")
         parser.add_argument("--automaton", help="the skeleton: automaton YAML or a library "
                                                 "name (default forager)")
-        parser.add_argument("--task", help="small | medium | large | TASK.yaml (default small)")
-        parser.add_argument("--steps", type=positive_int, help="episode step limit (default: "
-                                                               "the preset's, else the task's)")
-        parser.add_argument("--robots", type=positive_int, help="robots per team (default: "
-                                                                "the preset's, else the task's)")
-        parser.add_argument("--teams", choices=["heterogeneous", "homogeneous"],
-                            help="team composition (default homogeneous)")
-        parser.add_argument("--selection", choices=["individual", "team"],
-                            help="level of selection (default individual)")
+        add_team_arguments(parser, "homogeneous")
 
     def resolve(self, config_file: str | None, options: dict[str, Any]) -> HfaExperiment:
         return resolve_experiment(config_file, options, self.default_preset)
