@@ -11,6 +11,8 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass, field
 
+import numpy as np
+
 
 @dataclass(frozen=True)
 class EvaluationRecord:
@@ -84,3 +86,23 @@ def team_statistics(values: list[float], direction: str) -> tuple[float, float]:
         return math.nan, math.nan
     best = max(values) if direction == "max" else min(values)
     return float(best), float(sum(values) / len(values))
+
+
+def assign_each_alone(population, tasks: list[dict], outcomes, record) -> GenerationRecords:
+    """``assign`` for problems whose every task evaluates one individual alone
+    (``task["members"] == [index]``): its fitness is the mean of its evaluations' fitness
+    (``nan`` when every one failed). ``record(k, task, outcome)`` turns a successful outcome
+    into its :class:`EvaluationRecord`; failures are recorded here."""
+    scores: list[list[float]] = [[] for _ in population]
+    rows = []
+    for k, (task, out) in enumerate(zip(tasks, outcomes)):
+        if not out.ok:
+            rows.append(EvaluationRecord.failure(k, task["seed"], task["members"], out.error,
+                                                 out.attempts))
+            continue
+        row = record(k, task, out)
+        scores[task["members"][0]].append(row.fitness)
+        rows.append(row)
+    for ind, values in zip(population, scores):
+        ind.fitness = float(np.mean(values)) if values else math.nan  # as every problem did
+    return GenerationRecords(rows)

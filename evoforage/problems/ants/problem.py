@@ -11,12 +11,11 @@ compared fairly.
 
 from __future__ import annotations
 
-import math
 
 import numpy as np
 from pydantic import Field, field_validator
 
-from evoforage.engine.records import EvaluationRecord, GenerationRecords
+from evoforage.engine.records import EvaluationRecord, GenerationRecords, assign_each_alone
 from evoforage.engine.rng import evaluation_seed
 from evoforage.errors import ConfigError
 from evoforage.problems import ExperimentBase
@@ -78,25 +77,17 @@ class AntsProblem:
                  "members": [i]} for i, ind in enumerate(population) for seed in worlds]
 
     def assign(self, population, tasks, outcomes) -> GenerationRecords:
-        scores: list[list[float]] = [[] for _ in population]
-        rows = []
-        for k, (task, out) in enumerate(zip(tasks, outcomes)):
-            i = task["members"][0]
-            if not out.ok:
-                rows.append(EvaluationRecord.failure(k, task["seed"], task["members"], out.error,
-                                                     out.attempts))
-                continue
+        """An individual's fitness is the mean food delivered over its worlds."""
+        def record(k, task, out):
             res = out.value
-            scores[i].append(res["delivered"])
-            rows.append(EvaluationRecord(
+            return EvaluationRecord(
                 k, task["seed"], tuple(task["members"]), fitness=float(res["delivered"]),
                 metrics={"steps": task["steps"], "task": task["task"]["name"],
                          "first_delivery_step": res["first_delivery_step"],
                          "carrying_at_end": res["carrying_at_end"]},
-                attempts=out.attempts, error=out.error))
-        for ind, values in zip(population, scores):
-            ind.fitness = float(np.mean(values)) if values else math.nan
-        return GenerationRecords(rows)
+                attempts=out.attempts, error=out.error)
+
+        return assign_each_alone(population, tasks, outcomes, record)
 
 
 def evaluate_ants(task: dict) -> dict:

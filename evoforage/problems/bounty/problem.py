@@ -19,13 +19,12 @@ seeds ``S .. S+K-1`` (0..24 by default), and every training world's seed is at l
 from __future__ import annotations
 
 import json
-import math
 from typing import Literal
 
 import numpy as np
 from pydantic import Field, field_validator
 
-from evoforage.engine.records import EvaluationRecord, GenerationRecords
+from evoforage.engine.records import EvaluationRecord, GenerationRecords, assign_each_alone
 from evoforage.engine.rng import evaluation_seed
 from evoforage.engine.trees import compile_tree, parse_tree
 from evoforage.problems import ExperimentBase
@@ -116,29 +115,20 @@ class BountyProblem:
         """An individual's fitness is the mean over its evaluations of their fitness (total
         bounty, or total bounty over Simple's); each evaluation records each agent's collected
         bounty as its individual credit."""
-        scores: list[list[float]] = [[] for _ in population]
-        rows = []
-        for k, (task, out) in enumerate(zip(tasks, outcomes)):
-            i = task["members"][0]
-            if not out.ok:
-                rows.append(EvaluationRecord.failure(k, task["seed"], task["members"], out.error,
-                                                     out.attempts))
-                continue
+        def record(k, task, out):
             res = out.value
-            fitness = res.get("fitness", res["mean_total_bounty"])
-            scores[i].append(fitness)
             metrics = {"experiment": task["experiment"], "completions": res["completions"],
                        "steps": task["steps"]}
             if "simple_total_bounty" in res:
                 metrics.update(total_bounty=res["mean_total_bounty"],
                                simple_total_bounty=res["simple_total_bounty"])
-            rows.append(EvaluationRecord(
-                k, task["seed"], tuple(task["members"]), fitness=fitness,
+            return EvaluationRecord(
+                k, task["seed"], tuple(task["members"]),
+                fitness=res.get("fitness", res["mean_total_bounty"]),
                 individual_fitness=tuple(res["earned"]), metrics=metrics, attempts=out.attempts,
-                error=out.error))
-        for ind, values in zip(population, scores):
-            ind.fitness = float(np.mean(values)) if values else math.nan
-        return GenerationRecords(rows)
+                error=out.error)
+
+        return assign_each_alone(population, tasks, outcomes, record)
 
 
 _PSETS: dict[int, object] = {}

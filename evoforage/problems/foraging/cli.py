@@ -33,7 +33,7 @@ def cmd_simulate(args) -> int:
         load_morphology, load_task, morphology_from_text, with_overrides,
     )
     from evoforage.problems.foraging.controllers import make_controller
-    from evoforage.problems.foraging.render import GifRecorder, render_png
+    from evoforage.problems.foraging.render import run_and_render
     from evoforage.problems.foraging.world import ForagingWorld
     from evoforage.progress import print_json
     from evoforage.store.db import RunStore
@@ -78,20 +78,7 @@ def cmd_simulate(args) -> int:
         controller.set_trees([controller.tree_strings[i % len(controller.tree_strings)]
                               for i in range(task.robots)])
     world = ForagingWorld(task, morph)
-    recorder = None
-    if args.render and args.render.lower().endswith(".gif"):
-        recorder = GifRecorder(every=max(1, task.steps // 150))
-    result = world.run_episode(controller, seed=seed, on_step=recorder)
-    if args.render:
-        Path(args.render).parent.mkdir(parents=True, exist_ok=True)
-        try:
-            if recorder is not None:
-                recorder.save(args.render)
-            else:
-                render_png(world, args.render)
-        except OSError as err:
-            raise ConfigError("--render", None, "", f"cannot write {args.render}: "
-                              f"{err.strerror or err}") from None
+    result = run_and_render(world, controller, seed, args.render)
     out = result.to_dict()
     if args.json:
         out.pop("events")

@@ -144,3 +144,29 @@ class GifRecorder:
                           for i in range(self.world.n_robots)]
                 _draw(ax, self.world, frame, trails, legend=self.legend)
                 writer.grab_frame()
+
+
+def run_and_render(world, controller, seed: int, path: str | Path | None, robot_colours=None,
+                   legend=None):
+    """Run one episode and, with ``path``, draw it: a GIF of the episode (``.gif``) or a PNG
+    of its last step. ``robot_colours(world)`` gives each robot's colour at a moment, with
+    ``legend`` its key. Returns the episode's result; a picture that cannot be written raises
+    :class:`~evoforage.errors.ConfigError` naming ``--render``."""
+    from evoforage.errors import ConfigError
+
+    gif = path is not None and str(path).lower().endswith(".gif")
+    recorder = GifRecorder(every=max(1, world.task.steps // 150), robot_colours=robot_colours,
+                           legend=legend) if gif else None
+    result = world.run_episode(controller, seed=seed, on_step=recorder)
+    if path is not None:
+        Path(path).parent.mkdir(parents=True, exist_ok=True)
+        try:
+            if recorder is not None:
+                recorder.save(path)
+            else:
+                render_png(world, path, robot_colours=robot_colours(world) if robot_colours
+                           else None, legend=legend)
+        except OSError as err:
+            raise ConfigError("--render", None, "", f"cannot write {path}: "
+                              f"{err.strerror or err}") from None
+    return result

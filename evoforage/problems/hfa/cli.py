@@ -24,7 +24,7 @@ def load_for(automaton: str, morphology):
 
 def cmd_simulate(args) -> int:
     from evoforage.problems.foraging.config import load_morphology, load_task, with_overrides
-    from evoforage.problems.foraging.render import GifRecorder, render_png
+    from evoforage.problems.foraging.render import run_and_render
     from evoforage.problems.foraging.world import ForagingWorld
     from evoforage.problems.hfa.controller import AutomatonController
     from evoforage.progress import print_json
@@ -46,19 +46,7 @@ def cmd_simulate(args) -> int:
     def colours(_world):
         return [palette[int(s) % len(palette)] for s in controller.current[:, 0]]
 
-    recorder = GifRecorder(every=max(1, task.steps // 150), robot_colours=colours, legend=legend) \
-        if args.render and args.render.lower().endswith(".gif") else None
-    result = world.run_episode(controller, seed=args.seed, on_step=recorder)
-    if args.render:
-        Path(args.render).parent.mkdir(parents=True, exist_ok=True)
-        try:
-            if recorder is not None:
-                recorder.save(args.render)
-            else:
-                render_png(world, args.render, robot_colours=colours(world), legend=legend)
-        except OSError as err:
-            raise ConfigError("--render", None, "", f"cannot write {args.render}: "
-                              f"{err.strerror or err}") from None
+    result = run_and_render(world, controller, args.seed, args.render, colours, legend)
     name = nodes[0].automaton.name
     out = result.to_dict()
     out.pop("events")
