@@ -226,20 +226,28 @@ class ForagingProblem:
 _WORLDS: dict[str, tuple] = {}
 
 
-def _world_for(spec: dict):
-    """One world and controller per distinct spec per worker process, built once."""
+def built_once(cache: dict, spec: dict, build):
+    """``build(spec)`` once per distinct spec per worker process (worlds are costly to make)."""
+    key = hashlib.sha1(json.dumps(spec, sort_keys=True).encode()).hexdigest()
+    if key not in cache:
+        cache[key] = build(spec)
+    return cache[key]
+
+
+def _build_world(spec: dict):
     from evoforage.problems.foraging.controllers import TreeTeamController
     from evoforage.problems.foraging.world import ForagingWorld
 
-    key = hashlib.sha1(json.dumps(spec, sort_keys=True).encode()).hexdigest()
-    cached = _WORLDS.get(key)
-    if cached is None:
-        morph = morphology_from_text(spec["morphology_yaml"], spec["morphology_name"])
-        world = ForagingWorld(TaskConfig.model_validate(spec["task"]), morph)
-        controller = TreeTeamController(morph, [], max_depth=spec["max_depth"],
-                                        pset_options=spec["primitives"])
-        cached = _WORLDS[key] = (world, controller)
-    return cached
+    morph = morphology_from_text(spec["morphology_yaml"], spec["morphology_name"])
+    world = ForagingWorld(TaskConfig.model_validate(spec["task"]), morph)
+    controller = TreeTeamController(morph, [], max_depth=spec["max_depth"],
+                                    pset_options=spec["primitives"])
+    return world, controller
+
+
+def _world_for(spec: dict):
+    """One world and controller per distinct spec per worker process."""
+    return built_once(_WORLDS, spec, _build_world)
 
 
 def evaluate_team(task: dict) -> dict:

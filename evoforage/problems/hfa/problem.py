@@ -11,8 +11,6 @@ problem *is* the foraging problem with another controller in the robots.
 
 from __future__ import annotations
 
-import hashlib
-import json
 from typing import Literal
 
 from pydantic import Field
@@ -25,7 +23,7 @@ from evoforage.problems import (
 from evoforage.problems.foraging.config import (
     TaskConfig, load_morphology, load_task, morphology_from_text, with_overrides,
 )
-from evoforage.problems.foraging.problem import ForagingProblem, Strict, TeamsConfig
+from evoforage.problems.foraging.problem import ForagingProblem, Strict, TeamsConfig, built_once
 from evoforage.problems.hfa.automaton import (
     Library, automaton_from_text, build_hierarchy, hierarchy_texts, load_automaton,
 )
@@ -156,21 +154,22 @@ class HfaProblem(ForagingProblem):
 _WORLDS: dict[str, tuple] = {}
 
 
-def _world_for(spec: dict):
+def _build_world(spec: dict):
     from evoforage.problems.foraging.world import ForagingWorld
 
-    key = hashlib.sha1(json.dumps(spec, sort_keys=True).encode()).hexdigest()
-    cached = _WORLDS.get(key)
-    if cached is None:
-        morph = morphology_from_text(spec["morphology_yaml"], spec["morphology_name"])
-        world = ForagingWorld(TaskConfig.model_validate(spec["task"]), morph)
-        nodes = hierarchy_of(spec["automaton_name"], spec["automata"])
-        layout = SensorLayout.of(morph)
-        features = gp_features(layout)
-        pset = build_pset([(gp_name(f), f.boolean) for f in features],
-                          nodes[0].automaton.state_names, max_depth=spec["max_depth"])
-        cached = _WORLDS[key] = (world, nodes, layout, features, pset, {}, {})
-    return cached
+    morph = morphology_from_text(spec["morphology_yaml"], spec["morphology_name"])
+    world = ForagingWorld(TaskConfig.model_validate(spec["task"]), morph)
+    nodes = hierarchy_of(spec["automaton_name"], spec["automata"])
+    layout = SensorLayout.of(morph)
+    features = gp_features(layout)
+    pset = build_pset([(gp_name(f), f.boolean) for f in features],
+                      nodes[0].automaton.state_names, max_depth=spec["max_depth"])
+    return world, nodes, layout, features, pset, {}, {}
+
+
+def _world_for(spec: dict):
+    """One world, automaton hierarchy and primitive set per distinct spec per worker."""
+    return built_once(_WORLDS, spec, _build_world)
 
 
 def transition_programs(trees: list[list[str]], pset, compiled: dict) -> list[list]:
