@@ -145,7 +145,7 @@ class ProcessExecutor(SerialExecutor):
         raised, victims = self._parallel(fn, tasks, range(len(tasks)), attempts, finish, failed)
         _, more_victims = self._parallel(fn, tasks, raised, attempts, finish, failed, final=True)
         for i in sorted(victims + more_victims):
-            errors[i] = errors[i] or "worker process died while other tasks ran beside it"
+            errors[i] = errors[i] or "a worker process died while this task was running"
             while outcomes[i] is None:
                 attempts[i] += 1
                 try:
@@ -176,7 +176,8 @@ class ProcessExecutor(SerialExecutor):
             try:
                 ok, value = fut.result()
             except BrokenProcessPool:
-                attempts[i] -= 1  # not this task's fault, as far as we know yet
+                # it was running when a worker died: maybe its fault, maybe a neighbour's;
+                # it is tried once more alone, and that retry is counted
                 victims.append(i)
                 continue
             if ok or final:

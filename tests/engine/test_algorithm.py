@@ -164,3 +164,18 @@ def test_a_retried_evaluation_leaves_a_trace_in_the_store(tmp_path):
                for _, _, failed, error, fit in rows)
     assert [r[0] for r in conn.execute("SELECT retried_evaluations FROM generations")] == \
         [per_gen, per_gen]
+
+
+def test_a_task_whose_worker_dies_once_succeeds_on_its_retry_and_says_so(tmp_path):
+    from tests.engine.toy import crash_or_square
+
+    tasks = [{"x": i, "crash_once": str(tmp_path / "died") if i == 2 else None}
+             for i in range(6)]
+    with ProcessExecutor(2) as ex:
+        outcomes = ex.map(crash_or_square, tasks)
+    assert [o.value for o in outcomes] == [i * i for i in range(6)]
+    assert outcomes[2].ok and outcomes[2].attempts == 2 and "died" in outcomes[2].error
+    # a task running beside it when the worker died is tried again too, and says so; the rest
+    # ran once, cleanly
+    assert all((o.attempts, o.error is None) in ((1, True), (2, False)) for o in outcomes)
+    assert sum(o.attempts == 2 for o in outcomes) <= 2  # at most the two in flight (2 workers)

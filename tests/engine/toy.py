@@ -82,4 +82,8 @@ def crash_or_square(task):
 
     if task.get("crash"):
         os._exit(3)
+    marker = task.get("crash_once")  # dies on its first attempt only
+    if marker and not os.path.exists(marker):
+        open(marker, "w").close()
+        os._exit(3)
     return task["x"] ** 2
