@@ -145,7 +145,8 @@ class ProcessExecutor(SerialExecutor):
         raised, victims = self._parallel(fn, tasks, range(len(tasks)), attempts, finish, failed)
         _, more_victims = self._parallel(fn, tasks, raised, attempts, finish, failed, final=True)
         for i in sorted(victims + more_victims):
-            errors[i] = errors[i] or "a worker process died while this task was running"
+            errors[i] = errors[i] or ("a worker process died while this task was queued or "
+                                      "running; it was run again alone")
             while outcomes[i] is None:
                 attempts[i] += 1
                 try:
@@ -176,8 +177,9 @@ class ProcessExecutor(SerialExecutor):
             try:
                 ok, value = fut.result()
             except BrokenProcessPool:
-                # it was running when a worker died: maybe its fault, maybe a neighbour's;
-                # it is tried once more alone, and that retry is counted
+                # queued or running when a worker died: not its fault as far as we know yet;
+                # it runs again alone, and its error text says why (a retry, in the store)
+                attempts[i] -= 1
                 victims.append(i)
                 continue
             if ok or final:

@@ -56,8 +56,9 @@ class GenerationRecords:
 
     @property
     def retried(self) -> int:
-        """Evaluations that needed more than one attempt (successful or not)."""
-        return sum(1 for e in self.evaluations if e.attempts > 1)
+        """Evaluations run more than once: those that needed a second attempt, and those
+        run again because a worker died beside them (they succeed with an error text)."""
+        return sum(1 for e in self.evaluations if e.attempts > 1 or (not e.failed and e.error))
 
 
 @dataclass(frozen=True)

@@ -174,8 +174,7 @@ def test_a_task_whose_worker_dies_once_succeeds_on_its_retry_and_says_so(tmp_pat
     with ProcessExecutor(2) as ex:
         outcomes = ex.map(crash_or_square, tasks)
     assert [o.value for o in outcomes] == [i * i for i in range(6)]
-    assert outcomes[2].ok and outcomes[2].attempts == 2 and "died" in outcomes[2].error
-    # a task running beside it when the worker died is tried again too, and says so; the rest
-    # ran once, cleanly
-    assert all((o.attempts, o.error is None) in ((1, True), (2, False)) for o in outcomes)
-    assert sum(o.attempts == 2 for o in outcomes) <= 2  # at most the two in flight (2 workers)
+    # it, and every task queued beside it when the worker died, ran again alone and says so
+    assert outcomes[2].ok and "died" in outcomes[2].error
+    resubmitted = [o for o in outcomes if o.error]
+    assert all("run again alone" in o.error and o.attempts == 1 for o in resubmitted)
