@@ -1,7 +1,9 @@
-"""Memory sharing between DQN agents in a grid world: the environment of the master's thesis
-"Sharing memories between DQN agents with prioritised experience replay" (four agents in an
-8 × 8 grid world that send each other one replay transition a step).
+"""Memory sharing between DQN agents in a grid world: the environment of the thesis that asks
+whether DQN agents with prioritised experience replay learn faster when they send each other
+replay memories chosen by TD-error priority (four agents in an 8 × 8 grid world, one
+transition sent a step; its author, title and year are still to be filled in here).
 
+* :mod:`.layout`: the map, the moves and the goal cells (plain numpy);
 * :mod:`.world`: the grid world as pure JAX functions (:class:`WorldConfig`, :class:`World`);
 * :mod:`.reference`: the same rules in pure Python/numpy (:class:`ReferenceWorld`);
 * :mod:`.messages`: the message shuffle (:func:`shuffle_messages`).

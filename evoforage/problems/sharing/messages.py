@@ -1,5 +1,5 @@
-"""The messaging system of the thesis "Sharing memories between DQN agents with prioritised
-experience replay": every step each agent sends one message, one transition
+"""The messaging system of the memory-sharing thesis (see :mod:`evoforage.problems.sharing`):
+every step each agent sends one message, one transition
 [s_t, a_t, r_t, s_t+1] from its replay buffer; the environment shuffles the list of messages
 and hands one back to every agent. The shuffle is a uniformly drawn permutation, so nobody
 chooses who receives a message and an agent may receive its own back.

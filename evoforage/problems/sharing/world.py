@@ -1,5 +1,5 @@
-"""The grid world of the thesis "Sharing memories between DQN agents with prioritised experience
-replay", as pure JAX functions: ``World(config).reset(key)`` and
+"""The grid world of the memory-sharing thesis (see :mod:`evoforage.problems.sharing`), as pure
+JAX functions: ``World(config).reset(key)`` and
 ``World(config).step(state, actions, key) -> (state, rewards, observations)``, over a
 :class:`WorldState` pytree, so a batch of runs is ``jax.vmap(world.step)``.
 
