@@ -32,14 +32,34 @@ def prose(path: Path) -> str:
     return "\n".join(parts)
 
 
+def module_file(name: str) -> Path | None:
+    """The repository's source file of module ``name``, if there is one."""
+    base = REPO.joinpath(*name.split("."))
+    for candidate in (base.with_suffix(".py"), base / "__init__.py"):
+        if candidate.is_file():
+            return candidate
+    return None
+
+
 def resolves(dotted: str) -> bool:
+    """``dotted`` names a module of the repository, or a name defined in one. A module that
+    needs an optional extra which is not installed (jax) is read instead of imported."""
     parts = dotted.split(".")
     for cut in range(len(parts), 0, -1):
+        path = module_file(".".join(parts[:cut]))
+        if path is None:
+            continue
+        rest = parts[cut:]
+        if not rest:
+            return True
         try:
             obj = importlib.import_module(".".join(parts[:cut]))
-        except ImportError:
-            continue
-        for attr in parts[cut:]:
+        except ModuleNotFoundError as err:
+            if err.name.split(".")[0] in ("evoforage", "primitives"):
+                return False
+            return len(rest) == 1 and re.search(
+                rf"^\s*(def|class)\s+{rest[0]}\b|^{rest[0]}\s*[:=]", path.read_text(), re.M) is not None
+        for attr in rest:
             if not hasattr(obj, attr):
                 return False
             obj = getattr(obj, attr)
