@@ -47,8 +47,9 @@ class PrimitivesConfig(Strict):
     original_bearing_literals: bool = False
 
 
-class ExperimentFile(Strict):
-    """An experiment YAML file: every field optional; command-line flags override it."""
+class TeamExperimentFile(Strict):
+    """The fields of an experiment file of any problem of teams in the foraging world: every
+    one optional; command-line flags override them."""
 
     morphology: str | None = None
     task: str | dict | None = None
@@ -59,6 +60,11 @@ class ExperimentFile(Strict):
     gp: dict = Field(default_factory=dict)
     teams: dict = Field(default_factory=dict)
     executor: dict = Field(default_factory=dict)
+
+
+class ExperimentFile(TeamExperimentFile):
+    """A foraging experiment YAML file."""
+
     primitives: dict = Field(default_factory=dict)
 
 

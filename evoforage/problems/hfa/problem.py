@@ -11,8 +11,6 @@ problem *is* the foraging problem with another controller in the robots.
 
 from __future__ import annotations
 
-from typing import Literal
-
 from pydantic import Field
 
 from evoforage.config import ConfigError, validate
@@ -23,7 +21,9 @@ from evoforage.problems import (
 from evoforage.problems.foraging.config import (
     TaskConfig, load_morphology, load_task, morphology_from_text, with_overrides,
 )
-from evoforage.problems.foraging.problem import ForagingProblem, Strict, TeamsConfig, built_once
+from evoforage.problems.foraging.problem import (
+    ForagingProblem, TeamExperimentFile, TeamsConfig, built_once,
+)
 from evoforage.problems.hfa.automaton import (
     Library, automaton_from_text, build_hierarchy, hierarchy_texts, load_automaton,
 )
@@ -44,19 +44,10 @@ PRESETS: dict[str, dict] = {
 }
 
 
-class HfaFile(Strict):
+class HfaFile(TeamExperimentFile):
     """An experiment file of the hfa problem: every field optional; flags override it."""
 
     automaton: str | None = None
-    morphology: str | None = None
-    task: str | dict | None = None
-    preset: Literal["smoke", "quick", "paper"] | None = None
-    seed: int | None = Field(None, ge=0, le=2**63 - 1)
-    steps: int | None = Field(None, ge=1)
-    robots: int | None = Field(None, ge=1)
-    gp: dict = Field(default_factory=dict)
-    teams: dict = Field(default_factory=dict)
-    executor: dict = Field(default_factory=dict)
 
 
 class HfaExperiment(ExperimentBase):
