@@ -83,15 +83,12 @@ def add_evolve_arguments(parser: argparse.ArgumentParser, plugin) -> None:
 
 
 # ---------------------------------------------------------------------------- sweep
-def cmd_sweep(args) -> int:
-    from evoforage.analysis.data import by_large_task, open_db, study_table
+def _load_study(path: str):
+    """``(plugin, name, experiments)`` of a study file, its whole grid validated."""
     from evoforage.config import load_yaml
-    from evoforage.driver import create_run, summarise_run, sweep_plan
     from evoforage.problems import get_problem
-    from evoforage.progress import evolve_with_progress, print_json
-    from evoforage.store.db import RunStore
 
-    loaded = load_yaml(args.study)
+    loaded = load_yaml(path)
     if not isinstance(loaded.data, dict):
         raise ConfigError(loaded.source, 1, "", "a study file must be a mapping")
     problem_name = loaded.data.get("problem", DEFAULT_PROBLEM)
@@ -99,7 +96,17 @@ def cmd_sweep(args) -> int:
         raise ConfigError(loaded.source, loaded.line_of(("problem",)), "problem",
                           "expected a problem name")
     plugin = get_problem(problem_name)
-    name, experiments = plugin.load_study(loaded)  # the whole grid is validated first
+    name, experiments = plugin.load_study(loaded)
+    return plugin, name, experiments
+
+
+def cmd_sweep(args) -> int:
+    from evoforage.analysis.data import by_large_task, open_db, study_table
+    from evoforage.driver import create_run, summarise_run, sweep_plan
+    from evoforage.progress import evolve_with_progress, print_json
+    from evoforage.store.db import RunStore
+
+    plugin, name, experiments = _load_study(args.study)  # the whole grid is validated first
     if args.db is None:  # a study's own database: its runs never mix with other runs
         args.db = str(Path(DEFAULT_DB).parent / f"{_file_name(name)}.db")
     store = RunStore(args.db)
@@ -146,13 +153,47 @@ def cmd_sweep(args) -> int:
 
 
 # ---------------------------------------------------------------------------- report / show
+def _report_cost(args) -> int:
+    from evoforage.analysis.data import open_db
+    from evoforage.problems.foraging.cost import measure, project
+    from evoforage.progress import print_json
+
+    plugin, name, experiments = _load_study(args.cost)
+    if plugin.name != "foraging":
+        raise ConfigError(args.cost, None, "problem", "--cost projects foraging studies only")
+    try:
+        measured = measure(open_db(args.db))
+    except ValueError as err:
+        raise ConfigError(args.db, None, "", str(err)) from None
+    projections = [project(measured, experiments, w) for w in args.cost_workers or [2, 64]]
+    if args.json:
+        print_json({"measured": measured.to_dict(), "study": name, "projected": projections})
+        return 0
+    m = measured
+    print(f"measured in {args.db}: {m.runs} runs, {m.evaluations:,} evaluations, "
+          f"{m.world_steps:,} world steps in {m.wall_seconds / 60:.1f} min of wall time: "
+          f"{1e6 * m.seconds_per_step:.1f} µs a world step on one worker, everything included")
+    first = projections[0]
+    print(f"projected {args.cost} ({name}: {first['runs']} runs, {first['evaluations']:,} "
+          f"evaluations), one run after another:")
+    for p in projections:
+        print(f"  {p['workers']:>4} workers: {p['hours']:8.1f} h")
+    if first["tasks_at_full_length"]:
+        print(f"  (episodes of {', '.join(first['tasks_at_full_length'])} taken at full length: "
+              f"the database never ran that task)")
+    return 0
+
+
 def cmd_report(args) -> int:
     from evoforage.analysis.report import group_rows, report_rows
     from evoforage.progress import fmt, print_json
     from evoforage.store.db import RunStore
 
-    if args.claims and not args.study:
-        raise ConfigError("--claims", None, "", "--claims goes with --study")
+    for flag in ("claims", "cost"):
+        if getattr(args, flag) and not args.study:
+            raise ConfigError(f"--{flag}", None, "", f"--{flag} goes with --study")
+    if args.study and args.cost:
+        return _report_cost(args)
     if args.study and args.claims:
         from evoforage.analysis.data import generations, open_db
         from evoforage.problems.foraging.claims import check_claims, format_claims, last_generation
@@ -376,6 +417,11 @@ def build_parser(evolve_problem: str = DEFAULT_PROBLEM) -> argparse.ArgumentPars
     rep.add_argument("--claims", action="store_true",
                      help="with --study: the report's claims about morphologies, each checked "
                           "with Mann-Whitney U tests (Holm-corrected)")
+    rep.add_argument("--cost", metavar="STUDY.yaml",
+                     help="with --study: this database's measured cost per world step, and the "
+                          "projected wall time of STUDY.yaml's runs")
+    rep.add_argument("--cost-workers", type=positive_int, action="append", metavar="N",
+                     help="with --cost: project on N workers (repeatable; default 2 and 64)")
     rep.set_defaults(func=cmd_report)
 
     show = sub.add_parser("show", help="the best individual's trees of a run")

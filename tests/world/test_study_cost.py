@@ -1,0 +1,101 @@
+"""The study cost: measured per world step from a study database, projected onto W workers."""
+
+import json
+
+import numpy as np
+import pytest
+
+from evoforage.cli import main
+from evoforage.config import load_yaml_text
+from evoforage.engine.records import EvaluationRecord, GenerationStats
+from evoforage.problems.foraging.cost import MeasuredCost, makespan, measure, project
+from evoforage.problems.foraging.study import load_study
+from evoforage.store.db import RunStore
+
+
+def test_makespan_hands_each_evaluation_to_the_first_free_worker():
+    # worker a: 5, then 1 -> 6; worker b: 3, then 3 -> 6
+    assert makespan([5, 3, 3, 1], 2) == 6
+    assert makespan([5, 3, 3, 1], 8) == 5
+    assert makespan([4, 4, 4], 1) == 12
+    assert makespan([], 4) == 0
+
+
+def _stats(evaluations):
+    return GenerationStats(1.0, 1.0, 1.0, 1.0, 1.0, 3.0, 3, 1.0, evaluations, 0, 0)
+
+
+def test_measure_divides_wall_time_by_the_critical_path(tmp_path):
+    store = RunStore(tmp_path / "m.db")
+    config = {"executor": {"kind": "process", "workers": 2}}
+    run = store.create_run(problem="foraging", labels={"task": "medium"}, config=config,
+                           seed=1, generations=2, versions={})
+    # generation 0: lengths 5, 3, 3, 1 on 2 workers -> 6 steps on the critical path, 3 s
+    # generation 1: 10, 10 -> 10 steps, 4 s
+    for generation, (steps, wall) in enumerate([([5, 3, 3, 1], 3.0), ([10, 10], 4.0)]):
+        evaluations = [EvaluationRecord(i, i, (i,), 1.0, 1.0, (1.0,), {"steps": s})
+                       for i, s in enumerate(steps)]
+        store.write_generation(run, generation, _stats(len(steps)), [], evaluations, {}, wall)
+    serial = store.create_run(problem="foraging", labels={"task": "large"},
+                              config={"executor": {"kind": "serial", "workers": 2}},
+                              seed=1, generations=1, versions={})
+    store.write_generation(serial, 0, _stats(2),
+                           [], [EvaluationRecord(i, i, (i,), 1.0, 1.0, (1.0,), {"steps": 4})
+                                for i in range(2)], {}, 2.0)
+    store.close()
+    m = measure(RunStore(tmp_path / "m.db", read_only=True).conn)
+    assert (m.runs, m.evaluations, m.world_steps) == (2, 8, 40)
+    assert m.wall_seconds == 9.0 and m.critical_steps == 6 + 10 + 8  # serial: 4 + 4
+    assert m.seconds_per_step == pytest.approx(9.0 / 24)
+    assert sorted(m.steps_by_task) == ["large", "medium"]
+
+
+def _experiments(text):
+    return load_study(load_yaml_text(text, "study.yaml"))[1]
+
+
+def test_projection_counts_rounds_of_a_generation():
+    measured = MeasuredCost(runs=1, evaluations=1, world_steps=1, wall_seconds=1e-5,
+                            critical_steps=1, steps_by_task={"medium": np.full(50, 1000.0)})
+    exps = _experiments("morphologies: [3U, 1U]\ntasks: [medium, large]\nseeds: 2\n"
+                        "preset: paper\ngp: {population: 200, generations: 30}\n"
+                        "teams: {shuffles: 1, episodes: 2}\n")
+    # 20 evaluations a generation (10 teams x 2 episodes); medium: 1000 steps each, measured;
+    # large: never measured, so its full 10 000 steps
+    for workers, rounds in [(2, 10), (3, 7), (64, 1)]:
+        p = project(measured, exps, workers)
+        per_run = {"medium": 30 * rounds * 1000 * 1e-5, "large": 30 * rounds * 10_000 * 1e-5}
+        assert p["hours"] * 3600 == pytest.approx(4 * per_run["medium"] + 4 * per_run["large"])
+        assert p["evaluations"] == 8 * 30 * 20 and p["runs"] == 8
+        assert p["tasks_at_full_length"] == ["large"]
+
+
+def test_report_cost_from_a_study_database(tmp_path, capsys):
+    study = tmp_path / "study.yaml"
+    study.write_text("name: tiny\nmorphologies: [3U]\ntasks: [small]\nseeds: 1\n"
+                     "preset: smoke\ngp: {generations: 1, population: 10}\nsteps: 200\n"
+                     "teams: {shuffles: 2, episodes: 2}\n"
+                     "executor: {kind: serial}\n")
+    db = tmp_path / "s.db"
+    assert main(["sweep", str(study), "--db", str(db), "--quiet"]) == 0
+    capsys.readouterr()
+    assert main(["report", "--study", "--db", str(db), "--cost", str(study),
+                 "--cost-workers", "1", "--cost-workers", "4", "--json"]) == 0
+    out = json.loads(capsys.readouterr().out)
+    assert out["measured"]["runs"] == 1 and out["measured"]["world_steps"] > 0
+    one, four = out["projected"]
+    assert (one["workers"], four["workers"]) == (1, 4)
+    assert 0 < four["hours"] < one["hours"]
+    assert main(["report", "--study", "--db", str(db), "--cost", str(study)]) == 0
+    text = capsys.readouterr().out
+    assert "µs a world step" in text and "64 workers" in text
+
+
+def test_cost_needs_study_and_a_foraging_database(tmp_path, capsys):
+    assert main(["report", "--cost", "studies/paper.yaml"]) == 2
+    assert "--cost goes with --study" in capsys.readouterr().err
+    empty = tmp_path / "e.db"
+    RunStore(empty).close()
+    assert main(["report", "--study", "--db", str(empty), "--cost", "studies/paper.yaml"]) == 2
+    err = capsys.readouterr().err
+    assert "no finished generation" in err and len(err.strip().splitlines()) == 1
