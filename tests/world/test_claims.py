@@ -57,6 +57,20 @@ def test_two_seeds_cannot_decide():
     assert verdicts(claims)[1] == "undecided" and "too few seeds" in claims[0].reason
 
 
+def test_a_rival_slightly_ahead_of_3u_leaves_claim_1_undecided_with_the_seeds_it_needs():
+    team, individual = as_in_the_report()
+    team[("4U3T", "large")] = team[("3U", "large")] + 1.5  # 1.5 standard deviations ahead
+    claims = check_claims(frame(team, individual, seeds=5, rng=np.random.default_rng(3)))
+    assert verdicts(claims)[1] == "undecided"
+    reason = claims[0].reason
+    assert "lean against" in reason and "3U > 4U3T" in reason
+    # d = 0.5 / sd; n = (pi / 3) * 2 * (z(1 - 0.05 / 2) + z(0.8))^2 / d^2 seeds each
+    c = next(c for c in claims[0].comparisons if c.task == "large")
+    d = abs(c.mean_a - c.mean_b) / c.sd_pooled
+    n = int(np.ceil(np.pi / 3 * 2 * (1.959964 + 0.841621) ** 2 / d ** 2))
+    assert f"about {n} seeds each" in reason
+
+
 def test_an_8u_team_gain_breaks_claim_5():
     team, individual = as_in_the_report()
     team[("8U", "small")] = 130

@@ -5,12 +5,13 @@ tests over the runs' last-generation maximum team (or individual) fitness, one v
 the p-values of a family are Holm-corrected at α = 0.05. A claim
 
 * **holds** when every comparison it makes is significant in the claimed direction;
-* **does not hold** when some comparison is significant the other way, or the means order
-  the morphologies against the claim and the seeds are enough to tell;
-* is **undecided** when the means agree with the claim but the tests cannot separate them —
-  either too few seeds for any difference to reach significance after the correction (the
-  smallest p-value the test can give with n and m seeds is ``1 / C(n + m, n)``), or an effect
-  too small for the seeds there are.
+* **does not hold** when some comparison is significant the other way (tested and
+  Holm-corrected like the claimed direction);
+* is **undecided** otherwise: too few seeds for any difference to reach significance after
+  the correction (the smallest p-value the test can give with n and m seeds is
+  ``1 / C(n + m, n)``), or an effect too small for the seeds there are, whichever way the
+  means lean; the reason then says which way they lean and about how many seeds per
+  morphology a difference of the size seen would need (80 % power).
 
 The claims (the report, section 5.1, and its Figures 11 and 12):
 
@@ -33,7 +34,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 import pandas as pd
-from scipy.stats import mannwhitneyu
+from scipy.stats import mannwhitneyu, norm
 
 ALPHA = 0.05
 TYPED_ONLY = ("1T", "3T", "8T")
@@ -64,6 +65,7 @@ class Comparison:
     mean_b: float = math.nan
     significant: bool = False
     against: bool = False  # significant in the other direction
+    sd_pooled: float = math.nan
 
     def text(self) -> str:
         sign = ">" if self.direction == "greater" else "<"
@@ -114,6 +116,10 @@ def _test(last: pd.DataFrame, comparisons: list[Comparison]) -> None:
             opposite.append(1.0)
             continue
         c.mean_a, c.mean_b = float(x.mean()), float(y.mean())
+        if len(x) + len(y) > 2:
+            c.sd_pooled = math.sqrt(((len(x) - 1) * x.var(ddof=1 if len(x) > 1 else 0)
+                                     + (len(y) - 1) * y.var(ddof=1 if len(y) > 1 else 0))
+                                    / (len(x) + len(y) - 2))
         c.p_min = 1.0 / math.comb(len(x) + len(y), len(x))
         if np.all(x == x[0]) and np.all(y == x[0]):
             c.p, p_other = 1.0, 1.0  # every value the same: nothing to tell apart
@@ -157,19 +163,30 @@ def _verdict(claim: Claim, any_direction: bool = False) -> None:
                    and c.mean_a != c.mean_b]
     weakest = min(c.p_min for c in cs)
     corrected = ALPHA / len(cs)
+    claim.verdict = "undecided"
     if weakest > corrected:
-        claim.verdict = "undecided"
         claim.reason = (f"too few seeds: the smallest p-value they allow ({weakest:.3g}) is above "
                         f"the corrected threshold ({corrected:.3g})")
     elif wrong_order:
-        claim.verdict = "does not hold"
-        claim.reason = ("the means order them against the claim (not significantly): "
-                        + "; ".join(c.text() for c in wrong_order))
+        claim.reason = ("the means lean against the claim, not significantly: "
+                        + "; ".join(f"{c.text()}, {_seeds_needed(c, len(cs))}"
+                                    for c in wrong_order))
     else:
-        unsure = [c for c in cs if not c.significant]
-        claim.verdict = "undecided"
         claim.reason = ("in the claimed order, but not significant after Holm: "
-                        + "; ".join(c.text() for c in unsure))
+                        + "; ".join(f"{c.text()}, {_seeds_needed(c, len(cs))}"
+                                    for c in cs if not c.significant))
+
+
+def _seeds_needed(c: Comparison, family: int) -> str:
+    """How many seeds per morphology would find a difference as large as the one seen
+    (one-sided, at Holm's strictest threshold, 80 % power; the normal approximation with
+    Mann–Whitney's asymptotic efficiency of 3/π against the t-test)."""
+    if math.isnan(c.sd_pooled) or c.sd_pooled == 0 or c.mean_a == c.mean_b:
+        return "no seed count would tell them apart"
+    d = abs(c.mean_a - c.mean_b) / c.sd_pooled
+    z = norm.ppf(1 - ALPHA / family) + norm.ppf(0.8)
+    n = math.ceil(math.pi / 3 * 2 * z * z / (d * d))
+    return f"effect size {d:.2f} sd: about {n} seeds each to decide"
 
 
 def _mean(last: pd.DataFrame, morphology: str, task: str, measure: str) -> float:
