@@ -109,30 +109,54 @@ def sense_records(observations: np.ndarray, random_actions: np.ndarray) -> np.nd
     if layers != LAYERS or n != n2 or n % 2 == 0 or n > CELL_SPAN:
         raise ValueError(f"observations must be [M, H, 3, N, N] with odd N <= {CELL_SPAN}, "
                          f"not {observations.shape}")
-    r = n // 2
+    if random_actions.shape != (m,):
+        raise ValueError(f"need one random action per agent, not {random_actions.shape}")
     rec = np.empty((m, record_columns(n, history)))
-    rec[:, RANDOM_ACTION] = random_actions
-    rec[:, RADIUS] = r
-    rec[:, HISTORY] = history
-    rec[:, FRAMES:] = observations.reshape(m, -1)
-    now = observations[:, 0] != 0                                    # [M, 3, N, N]
-    rec[:, COUNT:COUNT + LAYERS] = now.sum(axis=(2, 3))
-    offsets = np.arange(n) - r
-    manhattan = np.abs(offsets)[:, None] + np.abs(offsets)[None, :]  # [row, column]
-    rec[:, DISTANCE:DISTANCE + LAYERS] = np.where(now, manhattan, n).min(axis=(2, 3))
-    goal = now[:, GOALS].reshape(m, -1)
-    seen = goal.any(axis=1)
-    where = goal.argmax(axis=1)
-    rec[:, GOAL_SEEN] = seen
-    rec[:, GOAL_DX] = np.where(seen, where % n - r, 0)
-    rec[:, GOAL_DY] = np.where(seen, where // n - r, 0)
-    if r == 0:
-        rec[:, FREE:FREE + 4] = 0.0  # a 1 x 1 window shows no neighbour
-    else:
-        rows, cols = r + MOVE_DY, r + MOVE_DX
-        blocked = now[:, WALLS][:, rows, cols] | now[:, AGENTS][:, rows, cols]
-        rec[:, FREE:FREE + 4] = ~blocked
+    _fill_records(np.ascontiguousarray(observations), np.asarray(random_actions, np.float64), rec)
     return rec
+
+
+@numba.njit(cache=True, nogil=True)
+def _fill_records(observations, random_actions, rec):
+    m, history, _, n, _ = observations.shape
+    r = n // 2
+    for a in range(m):
+        out = rec[a]
+        out[RANDOM_ACTION] = random_actions[a]
+        out[RADIUS] = r
+        out[HISTORY] = history
+        out[GOAL_SEEN] = 0.0
+        out[GOAL_DX] = 0.0
+        out[GOAL_DY] = 0.0
+        for layer in range(LAYERS):
+            out[COUNT + layer] = 0.0
+            out[DISTANCE + layer] = n
+        k = FRAMES
+        for age in range(history):
+            for layer in range(LAYERS):
+                for i in range(n):
+                    for j in range(n):
+                        v = observations[a, age, layer, i, j]
+                        out[k] = v
+                        k += 1
+                        if age == 0 and v != 0.0:
+                            out[COUNT + layer] += 1.0
+                            d = abs(i - r) + abs(j - r)
+                            if d < out[DISTANCE + layer]:
+                                out[DISTANCE + layer] = d
+                            if layer == GOALS and out[GOAL_SEEN] == 0.0:  # first found
+                                out[GOAL_SEEN] = 1.0
+                                out[GOAL_DX] = j - r
+                                out[GOAL_DY] = i - r
+        for act in range(4):
+            if r == 0:  # a 1 x 1 window shows no neighbour
+                out[FREE + act] = 0.0
+                continue
+            i = r + MOVE_DY[act]
+            j = r + MOVE_DX[act]
+            blocked = (observations[a, 0, WALLS, i, j] != 0.0
+                       or observations[a, 0, AGENTS, i, j] != 0.0)
+            out[FREE + act] = 0.0 if blocked else 1.0
 
 
 class MoveSenses:

@@ -152,7 +152,8 @@ def test_resume_after_kill_matches_the_uninterrupted_run(sharing_site, tmp_path)
     while time.time() < deadline and proc.poll() is None:
         if killed.exists():
             try:
-                row = sqlite3.connect(killed).execute("SELECT generations_done FROM runs").fetchone()
+                row = sqlite3.connect(killed).execute(
+                    "SELECT generations_done FROM runs").fetchone()
                 done = row[0] if row else 0
             except sqlite3.OperationalError:
                 done = 0

@@ -55,6 +55,14 @@ class SharingPlugin(ProblemPlugin):
     def make_problem(self, exp: SharingExperiment) -> SharingProblem:
         return SharingProblem(exp)
 
+    def add_bench_arguments(self, parser) -> bool:
+        parser.add_argument("--preset", choices=list(PRESETS), default="smoke",
+                            help="the generation to measure (default smoke)")
+        parser.add_argument("--seed", type=int, default=1, help="the population's seed")
+        parser.add_argument("--json", action="store_true", help="print one JSON object")
+        parser.set_defaults(func=cmd_bench)
+        return True
+
     def replay(self, store, run_id: int, exp: SharingExperiment) -> dict:
         """Re-run the run's best recorded evaluation (its tree on its episodes' seed)."""
         from evoforage.problems.sharing.problem import run_trees
@@ -70,3 +78,21 @@ class SharingPlugin(ProblemPlugin):
                 "replayed_fitness": float(result["fitness"][0]),
                 "goals": int(result["goals"][0]), "collisions": int(result["collisions"][0]),
                 "env_steps": int(result["env_steps"])}
+
+
+def cmd_bench(args) -> int:
+    import json
+
+    from evoforage.problems.sharing.problem import bench
+
+    require_jax()
+    out = bench(args.preset, args.seed)
+    if args.json:
+        print(json.dumps(out, indent=2))
+        return 0
+    print(f"evoforage bench --problem sharing: one generation of preset {args.preset}, "
+          f"serial, this process")
+    for key, value in out.items():
+        print(f"  {key:28s} {value:14.4g}" if isinstance(value, float) else
+              f"  {key:28s} {value!s:>14}")
+    return 0

@@ -25,6 +25,7 @@ JAX is imported only when an evaluation runs (the ``[sharing]`` extra).
 from __future__ import annotations
 
 import math
+import time
 from typing import Literal
 
 import numpy as np
@@ -111,12 +112,15 @@ def episode_draws(seed: int, episodes: int, steps: int) -> tuple[np.ndarray, np.
 
 def run_trees(trees: list[str], *, task: int, window: int, history: int, steps: int,
               episodes: int, seed: int, max_depth: int = 17,
-              controller: Literal["interpreter", "closures"] = "interpreter") -> dict:
+              controller: Literal["interpreter", "closures"] = "interpreter",
+              timings: dict | None = None) -> dict:
     """Run each tree's team for ``episodes`` episodes of ``steps`` steps on the draws of
     ``seed``. Returns numpy arrays by tree: ``fitness`` (mean reward per agent-step),
     ``reward`` (total), ``goals`` and ``collisions`` (counts over all its agents and
     episodes), and ``env_steps``, the world steps each tree's evaluation took
-    (``episodes * steps``; each moves all four agents)."""
+    (``episodes * steps``; each moves all four agents). ``timings``, if given, gains the
+    seconds spent in the world (``world``: its jitted steps and their results), building the
+    sense records (``records``) and running the trees (``trees``)."""
     import jax.numpy as jnp
 
     from evoforage.engine.interpreter import NO_UNIFORMS
@@ -144,10 +148,15 @@ def run_trees(trees: list[str], *, task: int, window: int, history: int, steps: 
     total = np.zeros((n_worlds, N_AGENTS))
     goals = np.zeros((n_worlds, N_AGENTS), dtype=np.int64)
     collisions = np.zeros((n_worlds, N_AGENTS), dtype=np.int64)
+    clock = time.perf_counter
+    spent = {"world": 0.0, "records": 0.0, "trees": 0.0}
+    t0 = clock()
     state, obs = reset(keys[0])
     for t in range(steps):
         observations = np.asarray(obs).reshape(n_agents, history, 3, window, window)
+        t1 = clock()
         records = sense_records(observations, random_actions[t])
+        t2 = clock()
         if controller == "interpreter":
             interp.evaluate_programs(programs, agent_program, records.reshape(n_agents, 1, -1),
                                      active, NO_UNIFORMS, out)
@@ -156,11 +165,21 @@ def run_trees(trees: list[str], *, task: int, window: int, history: int, steps: 
                 pset.senses.record = records[i]
                 out[i, 0] = closures[agent_program[i]]()
         actions = out[:, 0].astype(np.int32).reshape(n_worlds, N_AGENTS)
+        t3 = clock()
+        spent["world"] += t1 - t0
+        spent["records"] += t2 - t1
+        spent["trees"] += t3 - t2
+        t0 = t3
         state, rewards, obs = step(state, actions, keys[t + 1])
         rewards = np.asarray(rewards, dtype=np.float64)
         total += rewards
         goals += rewards > GOAL_REWARD_THRESHOLD
         collisions += rewards < COLLISION_REWARD_THRESHOLD
+
+    spent["world"] += clock() - t0
+    if timings is not None:
+        for k, v in spent.items():
+            timings[k] = timings.get(k, 0.0) + v
 
     def per_tree(values):
         return values.reshape(n_trees, episodes * N_AGENTS).sum(axis=1)
@@ -236,5 +255,44 @@ class SharingProblem:
         return GenerationRecords(rows)
 
 
-__all__ = ["PRESETS", "SharingExperiment", "SharingProblem", "episode_draws", "evaluate_batch",
+def bench(preset: str = "smoke", seed: int = 1) -> dict:
+    """What one generation of ``preset`` costs in this process (the serial executor): a
+    population initialised as a run's is, evaluated twice, cold (compiling the batched world
+    for each task shape) and warm; with the environment steps it took and where the warm
+    time went."""
+    from evoforage.engine.algorithm import initial_state
+
+    exp = SharingExperiment.model_validate({**PRESETS[preset], "preset": preset, "seed": seed})
+    problem = SharingProblem(exp)
+    population = initial_state(problem, exp.gp, exp.seed).population
+    tasks = problem.make_tasks(population, 0, None)
+    start = time.perf_counter()
+    for task in tasks:
+        evaluate_batch(task)
+    cold = time.perf_counter() - start
+    timings: dict = {}
+    start = time.perf_counter()
+    for task in tasks:
+        run_trees(task["trees"], task=exp.task, window=exp.window, history=exp.history,
+                  steps=exp.steps, episodes=exp.episodes, seed=task["seed"],
+                  max_depth=exp.gp.max_depth, timings=timings)
+    warm = time.perf_counter() - start
+    env_steps = exp.episodes * exp.steps
+    per_generation = env_steps * exp.gp.population
+    return {"preset": preset, "task": exp.task, "window": exp.window, "history": exp.history,
+            "population": exp.gp.population, "generations": exp.gp.generations,
+            "tasks_per_generation": len(tasks), "episodes": exp.episodes, "steps": exp.steps,
+            "env_steps_per_evaluation": env_steps,
+            "agent_steps_per_evaluation": env_steps * N_AGENTS,
+            "env_steps_per_generation": per_generation,
+            "env_steps_per_run": per_generation * exp.gp.generations,
+            "cold_generation_s": cold, "generation_s": warm,
+            "evaluation_ms": 1e3 * warm / exp.gp.population,
+            "env_steps_per_s": per_generation / warm,
+            "world_share": timings["world"] / warm, "records_share": timings["records"] / warm,
+            "trees_share": timings["trees"] / warm}
+
+
+__all__ = ["PRESETS", "SharingExperiment", "SharingProblem", "bench", "episode_draws",
+           "evaluate_batch",
            "require_jax", "run_trees"]
