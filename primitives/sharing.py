@@ -101,17 +101,24 @@ def record_columns(window: int, history: int) -> int:
     return FRAMES + history * LAYERS * window * window
 
 
-def sense_records(observations: np.ndarray, random_actions: np.ndarray) -> np.ndarray:
+def sense_records(observations: np.ndarray, random_actions: np.ndarray,
+                  out: np.ndarray | None = None) -> np.ndarray:
     """The sense records, float64 ``[M, record_columns(N, H)]``, of ``M`` agents'
     observations ``[M, H, 3, N, N]`` (as the world returns them, agents flattened) and their
-    step's random actions ``[M]``."""
+    step's random actions ``[M]``; written into ``out`` if given (a buffer reused step after
+    step saves allocating the records afresh)."""
     m, history, layers, n, n2 = observations.shape
     if layers != LAYERS or n != n2 or n % 2 == 0 or n > CELL_SPAN:
         raise ValueError(f"observations must be [M, H, 3, N, N] with odd N <= {CELL_SPAN}, "
                          f"not {observations.shape}")
     if random_actions.shape != (m,):
         raise ValueError(f"need one random action per agent, not {random_actions.shape}")
-    rec = np.empty((m, record_columns(n, history)))
+    shape = (m, record_columns(n, history))
+    if out is None:
+        out = np.empty(shape)
+    elif out.shape != shape or out.dtype != np.float64 or not out.flags.c_contiguous:
+        raise ValueError(f"out must be a C-contiguous float64 array of shape {shape}")
+    rec = out
     _fill_records(np.ascontiguousarray(observations), np.asarray(random_actions, np.float64), rec)
     return rec
 

@@ -59,6 +59,9 @@ class SharingPlugin(ProblemPlugin):
         parser.add_argument("--preset", choices=list(PRESETS), default="smoke",
                             help="the generation to measure (default smoke)")
         parser.add_argument("--seed", type=int, default=1, help="the population's seed")
+        parser.add_argument("--task", type=int, choices=[1, 2, 3], help="default 1")
+        parser.add_argument("--window", type=int, choices=[3, 5, 7, 9], help="default 3")
+        parser.add_argument("--history", type=positive_int, help="default 1")
         parser.add_argument("--json", action="store_true", help="print one JSON object")
         parser.set_defaults(func=cmd_bench)
         return True
@@ -86,7 +89,7 @@ def cmd_bench(args) -> int:
     from evoforage.problems.sharing.problem import bench
 
     require_jax()
-    out = bench(args.preset, args.seed)
+    out = bench(args.preset, args.seed, task=args.task, window=args.window, history=args.history)
     if args.json:
         print(json.dumps(out, indent=2))
         return 0

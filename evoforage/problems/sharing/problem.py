@@ -125,7 +125,7 @@ def run_trees(trees: list[str], *, task: int, window: int, history: int, steps: 
 
     from evoforage.engine.interpreter import NO_UNIFORMS
     from evoforage.engine.trees import compile_tree, parse_tree
-    from primitives.sharing import sense_records
+    from primitives.sharing import record_columns, sense_records
 
     pset = sharing_pset(window, history, max_depth)
     parsed = [parse_tree(t, pset) for t in trees]
@@ -148,6 +148,7 @@ def run_trees(trees: list[str], *, task: int, window: int, history: int, steps: 
     total = np.zeros((n_worlds, N_AGENTS))
     goals = np.zeros((n_worlds, N_AGENTS), dtype=np.int64)
     collisions = np.zeros((n_worlds, N_AGENTS), dtype=np.int64)
+    records = np.empty((n_agents, record_columns(window, history)))
     clock = time.perf_counter
     spent = {"world": 0.0, "records": 0.0, "trees": 0.0}
     t0 = clock()
@@ -155,7 +156,7 @@ def run_trees(trees: list[str], *, task: int, window: int, history: int, steps: 
     for t in range(steps):
         observations = np.asarray(obs).reshape(n_agents, history, 3, window, window)
         t1 = clock()
-        records = sense_records(observations, random_actions[t])
+        records = sense_records(observations, random_actions[t], records)
         t2 = clock()
         if controller == "interpreter":
             interp.evaluate_programs(programs, agent_program, records.reshape(n_agents, 1, -1),
@@ -255,14 +256,17 @@ class SharingProblem:
         return GenerationRecords(rows)
 
 
-def bench(preset: str = "smoke", seed: int = 1) -> dict:
-    """What one generation of ``preset`` costs in this process (the serial executor): a
+def bench(preset: str = "smoke", seed: int = 1, **settings) -> dict:
+    """What one generation of ``preset`` (with ``settings`` over it: task, window, history,
+    ... ; ``None`` leaves a field) costs in this process (the serial executor): a
     population initialised as a run's is, evaluated twice, cold (compiling the batched world
     for each task shape) and warm; with the environment steps it took and where the warm
     time went."""
     from evoforage.engine.algorithm import initial_state
 
-    exp = SharingExperiment.model_validate({**PRESETS[preset], "preset": preset, "seed": seed})
+    exp = SharingExperiment.model_validate(
+        {**PRESETS[preset], **{k: v for k, v in settings.items() if v is not None},
+         "preset": preset, "seed": seed})
     problem = SharingProblem(exp)
     population = initial_state(problem, exp.gp, exp.seed).population
     tasks = problem.make_tasks(population, 0, None)
@@ -294,5 +298,4 @@ def bench(preset: str = "smoke", seed: int = 1) -> dict:
 
 
 __all__ = ["PRESETS", "SharingExperiment", "SharingProblem", "bench", "episode_draws",
-           "evaluate_batch",
-           "require_jax", "run_trees"]
+           "evaluate_batch", "require_jax", "run_trees"]
