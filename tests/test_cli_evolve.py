@@ -1,16 +1,14 @@
 """End-to-end runs of `evoforage evolve`, `report`, `show` and replay (smoke preset)."""
 
 import json
-import os
-import signal
 import sqlite3
 import subprocess
 import sys
-import time
 
 import pytest
 
 from evoforage.cli import main
+from tests.cli import kill_after_generations
 
 
 def evolve(tmp_path, capsys, *extra, db="runs.db"):
@@ -122,22 +120,7 @@ def test_resume_after_kill_matches_uninterrupted_run(tmp_path):
             "--preset", "smoke", "--gens", "8", "--steps", "500", "--executor", "serial",
             "--seed", "3", "--quiet"]
     killed_db, full_db = tmp_path / "killed.db", tmp_path / "full.db"
-    proc = subprocess.Popen(args + ["--db", str(killed_db)], stdout=subprocess.DEVNULL,
-                            stderr=subprocess.DEVNULL)
-    deadline = time.time() + 120
-    done = 0
-    while time.time() < deadline:
-        if killed_db.exists():
-            try:
-                row = sqlite3.connect(killed_db).execute("SELECT generations_done FROM runs").fetchone()
-                done = row[0] if row else 0
-            except sqlite3.OperationalError:
-                done = 0
-        if done >= 2:
-            break
-        time.sleep(0.02)
-    os.kill(proc.pid, signal.SIGKILL)
-    proc.wait()
+    kill_after_generations(args[3:], killed_db, 2, timeout=120)
     conn = sqlite3.connect(killed_db)
     done, status = conn.execute("SELECT generations_done, status FROM runs").fetchone()
     assert 2 <= done < 8 and status == "running"

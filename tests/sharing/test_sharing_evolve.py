@@ -4,11 +4,9 @@ evolve into the store, report, show, replay, resume after a kill, bad input."""
 
 import json
 import os
-import signal
 import sqlite3
 import subprocess
 import sys
-import time
 from pathlib import Path
 
 import numpy as np
@@ -19,7 +17,7 @@ pytest.importorskip("jax")
 from evoforage.engine.rng import evaluation_seed  # noqa: E402
 from evoforage.problems.sharing.problem import WORLD_SEED_INDEX, run_trees  # noqa: E402
 from primitives.sharing import GOAL_SEEKER_TREE, RANDOM_TREE  # noqa: E402
-from tests.cli import run_cli  # noqa: E402
+from tests.cli import kill_after_generations, run_cli  # noqa: E402
 
 REPO = Path(__file__).resolve().parent.parent.parent
 
@@ -146,22 +144,7 @@ def test_resume_after_kill_matches_the_uninterrupted_run(sharing_site, tmp_path)
             "--executor", "serial", "--seed", "3", "--quiet"]
     killed, full = tmp_path / "killed.db", tmp_path / "full.db"
     env = {**os.environ, "PYTHONPATH": os.pathsep.join([str(sharing_site), str(REPO)])}
-    proc = subprocess.Popen([sys.executable, "-m", "evoforage.cli", *args, "--db", str(killed)],
-                            env=env, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
-    deadline, done = time.time() + 180, 0
-    while time.time() < deadline and proc.poll() is None:
-        if killed.exists():
-            try:
-                row = sqlite3.connect(killed).execute(
-                    "SELECT generations_done FROM runs").fetchone()
-                done = row[0] if row else 0
-            except sqlite3.OperationalError:
-                done = 0
-        if done >= 2:
-            break
-        time.sleep(0.02)
-    os.kill(proc.pid, signal.SIGKILL)
-    proc.wait()
+    kill_after_generations(args, killed, 2, env=env)
     done, status = sqlite3.connect(killed).execute(
         "SELECT generations_done, status FROM runs").fetchone()
     assert 2 <= done < 5 and status == "running"
