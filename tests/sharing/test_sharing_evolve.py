@@ -154,3 +154,14 @@ def test_resume_after_kill_matches_the_uninterrupted_run(sharing_site, tmp_path)
     resumed = sqlite3.connect(killed).execute(query).fetchall()
     assert len(resumed) == 5 * 8
     assert resumed == sqlite3.connect(full).execute(query).fetchall()
+
+
+def test_bench_counts_the_environment_steps_of_a_generation(with_sharing, capsys):
+    assert run_cli(["bench", "--problem", "sharing", "--preset", "smoke", "--json"]) == 0
+    out = json.loads(capsys.readouterr().out)
+    assert out["env_steps_per_evaluation"] == 2 * 40
+    assert out["env_steps_per_generation"] == 12 * 2 * 40
+    assert out["env_steps_per_run"] == 2 * 12 * 2 * 40
+    assert out["agent_steps_per_evaluation"] == 4 * 2 * 40
+    assert 0 < out["generation_s"] <= out["cold_generation_s"]
+    assert 0.5 < out["world_share"] + out["records_share"] + out["trees_share"] <= 1.0
