@@ -53,6 +53,22 @@ def test_fitness_is_the_mean_reward_per_agent_step():
     assert res["collisions"][0] > 0  # always up: into the top wall sooner or later
 
 
+def test_scored_steps_score_the_end_of_each_episode(with_sharing, tmp_path, capsys):
+    res = run_trees([GOAL_SEEKER_TREE, RANDOM_TREE], task=1, window=3, history=1, steps=60,
+                    episodes=2, seed=4, scored_steps=20)
+    moves = 2 * 20 * 4
+    expected = (-0.1 * moves - 1.0 * res["collisions"] + 10.0 * res["goals"]) / moves
+    assert np.allclose(res["fitness"], expected, atol=1e-5)
+    assert res["env_steps"] == 120  # every step is run, only the last 20 are scored
+    whole = run_trees([GOAL_SEEKER_TREE, RANDOM_TREE], task=1, window=3, history=1, steps=60,
+                      episodes=2, seed=4)
+    events, all_events = res["goals"] + res["collisions"], whole["goals"] + whole["collisions"]
+    assert np.all(res["goals"] <= whole["goals"]) and np.all(events <= all_events)
+    assert events.sum() < all_events.sum()
+    assert run_cli(smoke(str(tmp_path / "s.db"), "--scored-steps", "41")) == 2
+    assert "scored_steps" in capsys.readouterr().err
+
+
 def test_going_for_the_goal_beats_random_moves_on_task_1():
     res = run_trees([GOAL_SEEKER_TREE, RANDOM_TREE], task=1, window=3, history=1, steps=200,
                     episodes=4, seed=1)

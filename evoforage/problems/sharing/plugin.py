@@ -36,6 +36,9 @@ class SharingPlugin(ProblemPlugin):
                             help="steps of each episode (default: the preset's)")
         parser.add_argument("--episodes", type=positive_int,
                             help="episodes per evaluation (default: the preset's)")
+        parser.add_argument("--scored-steps", type=positive_int, dest="scored_steps",
+                            help="score only the last this many steps of each episode "
+                                 "(default: all)")
         parser.add_argument("--batch", type=positive_int,
                             help="individuals per evaluation task (default: the preset's)")
 
@@ -75,7 +78,8 @@ class SharingPlugin(ProblemPlugin):
         (parsed,) = members[0]
         result = run_trees([str(parsed)], task=exp.task, window=exp.window,
                            history=exp.history, steps=exp.steps, episodes=exp.episodes,
-                           seed=best["seed"], max_depth=exp.gp.max_depth)
+                           seed=best["seed"], max_depth=exp.gp.max_depth,
+                           scored_steps=exp.scored_steps)
         return {"run_id": run_id, "seed": best["seed"], "generation": best["generation"],
                 "tree": str(parsed), "recorded_fitness": best["fitness"],
                 "replayed_fitness": float(result["fitness"][0]),

@@ -4,7 +4,9 @@ One tree of ``primitives/sharing.py`` drives every one of the four agents (a hom
 each from its own observation, the one its DQN would see (window N, history H). An evaluation
 runs ``episodes`` episodes of ``steps`` steps of the world from reset; the fitness is the mean
 reward per agent and step over them (+10 a goal, −1 a collision, −0.1 every move, so a team
-that never reaches the goal scores at most −0.1). Every individual of a generation meets the
+that never reaches the goal scores at most −0.1); with ``scored_steps`` K, over the last K
+steps of each episode only (the thesis scores its DQN agents by the mean reward over the last
+200 steps of a run). Every individual of a generation meets the
 same episodes (the same resets, respawn draws and random actions, all from one seed given by
 :func:`evoforage.engine.rng.evaluation_seed`), so they are compared fairly.
 
@@ -29,7 +31,7 @@ import time
 from typing import Literal
 
 import numpy as np
-from pydantic import Field
+from pydantic import Field, model_validator
 
 from evoforage.engine.records import EvaluationRecord, GenerationRecords
 from evoforage.engine.rng import evaluation_seed, run_generator
@@ -59,8 +61,17 @@ class SharingExperiment(ExperimentBase):
     history: int = Field(1, ge=1, le=10, description="frames an agent sees, the newest first")
     steps: int = Field(200, ge=1, le=100_000, description="steps of each episode")
     episodes: int = Field(4, ge=1, le=1000, description="episodes per evaluation")
+    scored_steps: int | None = Field(None, ge=1, le=100_000, description="score only the last "
+                                     "this many steps of each episode (default: all)")
     batch: int = Field(25, ge=1, le=100_000, description="individuals per evaluation task "
                        "(their episodes run in one batch); the results do not depend on it")
+
+    @model_validator(mode="after")
+    def _scored_within_the_episode(self):
+        if self.scored_steps is not None and self.scored_steps > self.steps:
+            raise ValueError(f"scored_steps ({self.scored_steps}) must not exceed steps "
+                             f"({self.steps})")
+        return self
 
 
 def require_jax() -> None:
@@ -112,12 +123,14 @@ def episode_draws(seed: int, episodes: int, steps: int) -> tuple[np.ndarray, np.
 
 def run_trees(trees: list[str], *, task: int, window: int, history: int, steps: int,
               episodes: int, seed: int, max_depth: int = 17,
+              scored_steps: int | None = None,
               controller: Literal["interpreter", "closures"] = "interpreter",
               timings: dict | None = None) -> dict:
     """Run each tree's team for ``episodes`` episodes of ``steps`` steps on the draws of
     ``seed``. Returns numpy arrays by tree: ``fitness`` (mean reward per agent-step),
     ``reward`` (total), ``goals`` and ``collisions`` (counts over all its agents and
-    episodes), and ``env_steps``, the world steps each tree's evaluation took
+    episodes), all over the last ``scored_steps`` steps of each episode (default all), and
+    ``env_steps``, the world steps each tree's evaluation took
     (``episodes * steps``; each moves all four agents). ``timings``, if given, gains the
     seconds spent in the world (``world``: its jitted steps and their results), building the
     sense records (``records``) and running the trees (``trees``)."""
@@ -127,6 +140,9 @@ def run_trees(trees: list[str], *, task: int, window: int, history: int, steps: 
     from evoforage.engine.trees import compile_tree, parse_tree
     from primitives.sharing import record_columns, sense_records
 
+    scored = steps if scored_steps is None else scored_steps
+    if not 1 <= scored <= steps:
+        raise ValueError(f"scored_steps must be 1..steps ({steps}), not {scored_steps}")
     pset = sharing_pset(window, history, max_depth)
     parsed = [parse_tree(t, pset) for t in trees]
     n_trees, n_worlds = len(parsed), len(parsed) * episodes
@@ -172,6 +188,8 @@ def run_trees(trees: list[str], *, task: int, window: int, history: int, steps: 
         spent["trees"] += t3 - t2
         t0 = t3
         state, rewards, obs = step(state, actions, keys[t + 1])
+        if t < steps - scored:
+            continue
         rewards = np.asarray(rewards, dtype=np.float64)
         total += rewards
         goals += rewards > GOAL_REWARD_THRESHOLD
@@ -186,7 +204,7 @@ def run_trees(trees: list[str], *, task: int, window: int, history: int, steps: 
         return values.reshape(n_trees, episodes * N_AGENTS).sum(axis=1)
 
     reward = per_tree(total)
-    return {"fitness": reward / (episodes * steps * N_AGENTS), "reward": reward,
+    return {"fitness": reward / (episodes * scored * N_AGENTS), "reward": reward,
             "goals": per_tree(goals), "collisions": per_tree(collisions),
             "env_steps": episodes * steps}
 
@@ -196,7 +214,8 @@ def evaluate_batch(task: dict) -> dict:
     in and out."""
     result = run_trees(task["trees"], task=task["task"], window=task["window"],
                        history=task["history"], steps=task["steps"], episodes=task["episodes"],
-                       seed=task["seed"], max_depth=task["max_depth"])
+                       seed=task["seed"], max_depth=task["max_depth"],
+                       scored_steps=task["scored_steps"])
     return {"fitness": [float(f) for f in result["fitness"]],
             "goals": [int(g) for g in result["goals"]],
             "collisions": [int(c) for c in result["collisions"]],
@@ -230,7 +249,7 @@ class SharingProblem:
         return [{"trees": [population[i].to_strings()[0] for i in chunk],
                  "members": list(chunk), "seed": seed, "task": exp.task, "window": exp.window,
                  "history": exp.history, "steps": exp.steps, "episodes": exp.episodes,
-                 "max_depth": exp.gp.max_depth}
+                 "scored_steps": exp.scored_steps, "max_depth": exp.gp.max_depth}
                 for chunk in self.chunks(len(population))]
 
     def assign(self, population, tasks, outcomes) -> GenerationRecords:
@@ -279,7 +298,7 @@ def bench(preset: str = "smoke", seed: int = 1, **settings) -> dict:
     for task in tasks:
         run_trees(task["trees"], task=exp.task, window=exp.window, history=exp.history,
                   steps=exp.steps, episodes=exp.episodes, seed=task["seed"],
-                  max_depth=exp.gp.max_depth, timings=timings)
+                  max_depth=exp.gp.max_depth, scored_steps=exp.scored_steps, timings=timings)
     warm = time.perf_counter() - start
     env_steps = exp.episodes * exp.steps
     per_generation = env_steps * exp.gp.population
