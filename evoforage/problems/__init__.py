@@ -133,7 +133,7 @@ class ProblemPlugin:
             texts = json.loads(text) if text.startswith("[") else [text]
         except json.JSONDecodeError:
             raise StoreError(f"{where}: the tree list is not valid JSON") from None
-        psets = self.make_problem(experiment).psets
+        psets = self.psets(experiment)
         if not isinstance(texts, list) or len(texts) != len(psets) \
                 or not all(isinstance(t, str) for t in texts):
             raise StoreError(f"{where}: expected {len(psets)} tree strings")
@@ -148,6 +148,12 @@ class ProblemPlugin:
                                  f"depth limit {experiment.gp.max_depth}")
             trees.append(tree)
         return trees
+
+    def psets(self, experiment: ExperimentBase) -> list:
+        """The primitive sets of the experiment's individuals, one per tree (what stored trees
+        are parsed against). The default builds the problem; a problem whose evaluation needs
+        an optional extra can build them without it, so ``show`` works everywhere."""
+        return self.make_problem(experiment).psets
 
     def best_recorded(self, store, run_id: int, experiment: ExperimentBase,
                       column: str = "fitness") -> tuple[dict, list[list]]:

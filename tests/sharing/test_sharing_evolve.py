@@ -128,13 +128,20 @@ def test_bad_task_is_one_line_and_exit_2(with_sharing, tmp_path, capsys):
     assert not db.exists()
 
 
-def test_without_jax_evolve_is_one_line_and_exit_2(with_sharing, tmp_path, capsys, monkeypatch):
-    monkeypatch.setitem(sys.modules, "jax", None)  # `import jax` now fails as if not installed
+def test_without_jax_evolve_is_one_line_and_exit_2_show_still_works(with_sharing, tmp_path,
+                                                                     capsys, monkeypatch):
     db = tmp_path / "nojax.db"
-    assert run_cli(smoke(str(db))) == 2
-    err = capsys.readouterr().err
-    assert len(err.strip().splitlines()) == 1 and "evoforage[sharing]" in err
-    assert not db.exists()
+    assert run_cli(smoke(str(db), "--gens", "1")) == 0
+    capsys.readouterr()
+    monkeypatch.setitem(sys.modules, "jax", None)  # `import jax` now fails as if not installed
+    for argv in (smoke(str(tmp_path / "other.db")), ["replay", "1", "--db", str(db)],
+                 ["bench", "--problem", "sharing"]):
+        assert run_cli(argv) == 2
+        err = capsys.readouterr().err
+        assert len(err.strip().splitlines()) == 1 and "evoforage[sharing]" in err, argv
+    assert not (tmp_path / "other.db").exists()
+    assert run_cli(["show", "1", "--db", str(db)]) == 0
+    assert "best individual" in capsys.readouterr().out
 
 
 def evoforage(site, *args, check=True, **kw):

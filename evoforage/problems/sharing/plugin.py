@@ -1,8 +1,9 @@
 """The memory-sharing grid world as a plugin: GP-evolved moves for its four agents on the tasks
 of the DQN agents (``evoforage evolve --problem sharing``).
 
-Importing this module needs no JAX (``evoforage --help`` lists the problem without it);
-resolving or running an experiment without the ``[sharing]`` extra is one line and exit 2.
+Importing this module needs no JAX (``evoforage --help`` lists the problem without it, and
+``report`` and ``show`` read its runs without it); resolving, running, resuming, replaying or
+benchmarking an experiment without the ``[sharing]`` extra is one line and exit 2.
 """
 
 from __future__ import annotations
@@ -57,6 +58,12 @@ class SharingPlugin(ProblemPlugin):
 
     def make_problem(self, exp: SharingExperiment) -> SharingProblem:
         return SharingProblem(exp)
+
+    def psets(self, exp: SharingExperiment) -> list:
+        """The run's primitive set, built without JAX (``show`` needs none)."""
+        from evoforage.problems.sharing.problem import sharing_pset
+
+        return [sharing_pset(exp.window, exp.history, exp.gp.max_depth)]
 
     def add_bench_arguments(self, parser) -> bool:
         parser.add_argument("--preset", choices=list(PRESETS), default="smoke",
