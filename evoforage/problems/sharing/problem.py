@@ -6,8 +6,8 @@ runs ``episodes`` episodes of ``steps`` steps of the world from reset; the fitne
 reward per agent and step over them (+10 a goal, −1 a collision, −0.1 every move, so a team
 that never reaches the goal scores at most −0.1); with ``scored_steps`` K, over the last K
 steps of each episode only (the thesis scores its DQN agents by the mean reward over the last
-200 steps of a run). Every individual of a generation meets the
-same episodes (the same resets, respawn draws and random actions, all from one seed given by
+200 steps of a run). Every individual of a generation meets the same episodes (the same
+resets, respawn draws and random actions, all from one seed given by
 :func:`evoforage.engine.rng.evaluation_seed`), so they are compared fairly.
 
 Where the time goes: one evaluation task holds ``batch`` individuals; their episodes run
