@@ -89,12 +89,28 @@ _WORLDS: dict = {}
 _PSETS: dict = {}
 
 
+def use_compilation_cache(jax) -> None:
+    """JAX's persistent compilation cache, in ``$XDG_CACHE_HOME/evoforage/jax`` (default
+    ``~/.cache``), unless JAX has a cache directory configured already (e.g. by
+    ``JAX_COMPILATION_CACHE_DIR``): the batched world then compiles once per machine, setting
+    and batch shape instead of once per process (cold, under load, 17 s against 2 s)."""
+    import os
+    from pathlib import Path
+
+    if jax.config.jax_compilation_cache_dir:
+        return
+    base = Path(os.environ.get("XDG_CACHE_HOME") or Path.home() / ".cache")
+    jax.config.update("jax_compilation_cache_dir", str(base / "evoforage" / "jax"))
+
+
 def batched_world(task: int, window: int, history: int):
     """``(world, reset, step)``: the world of these settings and its jitted reset and step
     vmapped over a batch of worlds; one per process."""
     key = (task, window, history)
     if key not in _WORLDS:
         import jax
+
+        use_compilation_cache(jax)
 
         from .world import World, WorldConfig
 
