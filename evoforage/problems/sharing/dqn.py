@@ -57,8 +57,12 @@ def q_values(params: Params, observations: jax.Array, slope: float) -> jax.Array
     """float32 [B, actions]: Q(s, ·) of a batch of observations (every axis but the first is
     flattened into the input)."""
     x = observations.reshape(observations.shape[0], -1)
+    ones = jnp.ones((x.shape[0], 1), x.dtype)
     for w, b in params.hidden:
-        x = jax.nn.leaky_relu(x @ w + b, negative_slope=slope)
+        # The bias enters through a dot so that its gradient is a dot too: XLA's CPU reduction
+        # of ``x + b``'s gradient changes its summation order with the vmap batch, a dot does
+        # not, and a run must give the same bits alone and inside a batch of runs.
+        x = jax.nn.leaky_relu(x @ w + ones @ b[None, :], negative_slope=slope)
     return x @ params.output
 
 
