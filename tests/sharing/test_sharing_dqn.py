@@ -1,0 +1,118 @@
+"""The DQN: the initialisation, the double-DQN TD error of the thesis's Eq. (1), one update against
+a step computed by hand on a 2-state toy, and ε-greedy with its schedule."""
+
+import numpy as np
+import pytest
+
+jax = pytest.importorskip("jax")
+jnp = jax.numpy
+
+from evoforage.problems.sharing import dqn  # noqa: E402
+from evoforage.problems.sharing.messages import Transition  # noqa: E402
+
+SLOPE = 0.2
+# The toy: 2 inputs, one hidden layer of 2 leaky-ReLU units, 4 actions. W1 = I, b1 = 0, so the
+# hidden activation of s is leaky(s).
+W1 = np.eye(2, dtype=np.float32)
+B1 = np.zeros(2, np.float32)
+W2 = np.array([[1, 2, 0, -1], [0, 1, 3, 1]], np.float32)          # online output
+W2_TARGET = np.array([[2, 0, 1, 0], [1, 1, 1, 5]], np.float32)    # target output
+S0 = np.array([1.0, -1.0], np.float32)   # hidden [1, −0.2]: Q(s0) = [1, 1.8, −0.6, −1.2]
+S1 = np.array([-1.0, 2.0], np.float32)   # hidden [−0.2, 2]: Q(s1) = [−0.2, 1.6, 6, 2.2]
+
+
+def params(output):
+    return dqn.Params(((jnp.asarray(W1), jnp.asarray(B1)),), jnp.asarray(output))
+
+
+def batch(*rows):
+    """Transitions (s, a, r, s')."""
+    s, a, r, s2 = zip(*rows)
+    return Transition(jnp.asarray(np.stack(s)), jnp.asarray(a, jnp.int32), jnp.asarray(r, jnp.float32),
+                      jnp.asarray(np.stack(s2)))
+
+
+# (s0, a=1, r=−0.1, s1): argmax_a Q(s1) = 2, Q̂(s1) = [1.6, 2, 1.8, 10], so y = −0.1 + 0.9 · 1.8 = 1.52
+# and δ = 1.52 − Q(s0, 1) = −0.28 (a max over Q̂ would give −0.1 + 9 − 1.8 = 7.1).
+FIRST = (S0, 1, -0.1, S1)
+# (s1, a=3, r=10, s0): argmax_a Q(s0) = 1, Q̂(s0) = [1.8, −0.2, 0.8, −1], y = 10 − 0.18 = 9.82,
+# δ = 9.82 − Q(s1, 3) = 7.62.
+SECOND = (S1, 3, 10.0, S0)
+
+
+def test_q_values_by_hand():
+    q = dqn.q_values(params(W2), jnp.asarray(np.stack([S0, S1])), SLOPE)
+    np.testing.assert_allclose(np.asarray(q), [[1, 1.8, -0.6, -1.2], [-0.2, 1.6, 6, 2.2]], rtol=1e-6)
+
+
+def test_the_td_error_is_double_dqn_target_at_the_online_argmax():
+    delta = dqn.td_errors(params(W2), params(W2_TARGET), batch(FIRST, SECOND), 0.9, SLOPE)
+    np.testing.assert_allclose(np.asarray(delta), [-0.28, 7.62], rtol=1e-5)
+
+
+def hand_gradients():
+    """The gradient of mean δ² over (FIRST, SECOND), worked out by hand: for one transition
+    dL/dQ(s, a) = −2δ, dW2[:, a] = −2δ h(s), dz = −2δ W2[:, a] · leaky'(z), dW1 = s ⊗ dz, db1 = dz;
+    the batch's gradient is the mean of the two."""
+    # FIRST: −2δ = 0.56, h(s0) = [1, −0.2], W2[:, 1] = [2, 1], leaky'(z) = [1, 0.2]
+    g_w2_a = np.zeros((2, 4)); g_w2_a[:, 1] = [0.56, -0.112]
+    dz_a = np.array([1.12, 0.112])
+    # SECOND: −2δ = −15.24, h(s1) = [−0.2, 2], W2[:, 3] = [−1, 1], leaky'(z) = [0.2, 1]
+    g_w2_b = np.zeros((2, 4)); g_w2_b[:, 3] = [3.048, -30.48]
+    dz_b = np.array([3.048, -15.24])
+    g_w1 = (np.outer(S0, dz_a) + np.outer(S1, dz_b)) / 2
+    g_b1 = (dz_a + dz_b) / 2
+    g_w2 = (g_w2_a + g_w2_b) / 2
+    return g_w1, g_b1, g_w2
+
+
+def test_one_gradient_descent_step_by_hand():
+    optimizer = dqn.make_optimizer("sgd", 0.1)
+    p = params(W2)
+    new, _, delta = dqn.update(p, optimizer.init(p), params(W2_TARGET), batch(FIRST, SECOND),
+                               optimizer, 0.9, SLOPE)
+    g_w1, g_b1, g_w2 = hand_gradients()
+    np.testing.assert_allclose(np.asarray(new.hidden[0][0]), W1 - 0.1 * g_w1, rtol=1e-5, atol=1e-6)
+    np.testing.assert_allclose(np.asarray(new.hidden[0][1]), B1 - 0.1 * g_b1, rtol=1e-5, atol=1e-6)
+    np.testing.assert_allclose(np.asarray(new.output), W2 - 0.1 * g_w2, rtol=1e-5, atol=1e-6)
+    np.testing.assert_allclose(np.asarray(delta), [-0.28, 7.62], rtol=1e-5)  # before the step
+
+
+def test_one_adam_step_by_hand():
+    # Adam's first step: m̂ = g, v̂ = g², so θ ← θ − lr · g / (|g| + 1e-8); a zero gradient moves nothing.
+    optimizer = dqn.make_optimizer("adam", 0.01)
+    p = params(W2)
+    new, _, _ = dqn.update(p, optimizer.init(p), params(W2_TARGET), batch(FIRST, SECOND), optimizer, 0.9, SLOPE)
+    g_w1, g_b1, g_w2 = hand_gradients()
+    step = lambda g: 0.01 * g / (np.abs(g) + 1e-8)  # noqa: E731
+    np.testing.assert_allclose(np.asarray(new.hidden[0][0]), W1 - step(g_w1), rtol=1e-5, atol=1e-7)
+    np.testing.assert_allclose(np.asarray(new.hidden[0][1]), B1 - step(g_b1), rtol=1e-5, atol=1e-7)
+    np.testing.assert_allclose(np.asarray(new.output), W2 - step(g_w2), rtol=1e-5, atol=1e-7)
+    np.testing.assert_array_equal(np.asarray(new.output)[:, [0, 2]], W2[:, [0, 2]])
+
+
+def test_initialisation_is_a_truncated_normal_of_the_given_sigma_and_the_output_has_no_bias():
+    p = dqn.init_params(jax.random.PRNGKey(0), 243, (64, 12), 4, 1e-4)
+    assert [w.shape for w, _ in p.hidden] == [(243, 64), (64, 12)]
+    assert [b.shape for _, b in p.hidden] == [(64,), (12,)]
+    assert p.output.shape == (12, 4)
+    w = np.asarray(p.hidden[0][0])
+    assert np.abs(w).max() <= 2e-4 and abs(w.mean()) < 4e-6  # 5 standard errors
+    # a normal truncated at ±2σ has standard deviation 0.8796σ
+    assert w.std() == pytest.approx(0.8796e-4, rel=0.03)
+    assert np.abs(np.asarray(p.hidden[0][1])).max() > 0  # hidden biases are drawn too
+
+
+@pytest.mark.parametrize("step, expected", [(0, 1.0), (100, 0.525), (199, 0.05475), (200, 0.05), (5000, 0.05)])
+def test_the_exploration_rate_falls_linearly_to_its_floor_in_200_steps(step, expected):
+    assert float(dqn.exploration_rate(step, 1.0, 0.05, 200)) == pytest.approx(expected, rel=1e-5)
+
+
+@pytest.mark.parametrize("epsilon, greedy_share", [(0.0, 1.0), (0.5, 0.625), (1.0, 0.25)])
+def test_epsilon_greedy_takes_the_greedy_action_or_a_uniform_one(epsilon, greedy_share):
+    p = params(W2)  # greedy at s1 is action 2
+    keys = jax.random.split(jax.random.PRNGKey(1), 20_000)
+    actions = np.asarray(jax.vmap(lambda k: dqn.epsilon_greedy(p, jnp.asarray(S1), k, epsilon, SLOPE, 4))(keys))
+    assert (actions == 2).mean() == pytest.approx(greedy_share, abs=0.015)
+    others = np.bincount(actions, minlength=4)[[0, 1, 3]] / actions.size
+    np.testing.assert_allclose(others, epsilon / 4, atol=0.015)
