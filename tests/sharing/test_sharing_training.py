@@ -33,76 +33,97 @@ def assert_same(a, b):
         np.testing.assert_array_equal(x, y)
 
 
-@pytest.mark.parametrize("kind, window, history", [("PS-PS", 3, 1), ("PUS-PS", 9, 5)])
-def test_a_run_in_a_vmapped_batch_is_the_run_alone(kind, window, history):
-    t = trainer(agent_type=kind, world=WorldConfig(window=window, history=history), stride=100)
-    alone, out_alone = t.run_chunk(t.init([5]), 300)
-    batch, out_batch = t.run_chunk(t.init([3, 5, 7]), 300)
+# One configuration for most tests, so that few programs are compiled: batches of two runs,
+# chunks of 100 steps.
+MAIN = dict(agent_type="PS-US", stride=50)
+
+
+@pytest.fixture(scope="module")
+def whole():
+    """Seeds 1 and 2 run for 300 steps in one scan."""
+    t = trainer(**MAIN)
+    return t.run_chunk(t.init([1, 2]), 300)
+
+
+def test_a_run_in_a_vmapped_batch_is_the_run_alone(whole):
+    t = trainer(**MAIN)
+    alone, out_alone = t.run_chunk(t.init([2]), 300)
+    state, out = whole
+    assert_same(leaves(alone, 0), leaves(state, 1))
+    assert_same(leaves(out_alone, 0), leaves(out, 1))
+    assert not np.array_equal(np.asarray(out.mean_reward[0]), np.asarray(out.mean_reward[1]))
+
+
+def test_a_run_in_a_vmapped_batch_is_the_run_alone_with_9x9_vision_and_history():
+    t = trainer(agent_type="PUS-PS", world=WorldConfig(task=3, window=9, history=5), stride=50)
+    alone, out_alone = t.run_chunk(t.init([5]), 100)
+    batch, out_batch = t.run_chunk(t.init([3, 5, 7]), 100)
     assert_same(leaves(alone, 0), leaves(batch, 1))
     assert_same(leaves(out_alone, 0), leaves(out_batch, 1))
-    assert not np.array_equal(np.asarray(out_batch.mean_reward[0]), np.asarray(out_batch.mean_reward[1]))
 
 
-def test_three_chunks_of_100_steps_are_one_scan_of_300():
-    t = trainer(agent_type="PS-US", stride=50)
-    whole, out = t.run_chunk(t.init([1, 2]), 300)
+def test_three_chunks_of_100_steps_are_one_scan_of_300(whole):
+    t = trainer(**MAIN)
     state, parts = t.init([1, 2]), []
     for _ in range(3):
         state, part = t.run_chunk(state, 100)
         parts.append(part)
-    assert_same(leaves(whole), leaves(state))
+    whole_state, out = whole
+    assert_same(leaves(whole_state), leaves(state))
     for field in ("step", "moving_average", "mean_reward"):
         np.testing.assert_array_equal(np.concatenate([np.asarray(getattr(p, field)) for p in parts], axis=1),
                                       np.asarray(getattr(out, field)))
 
 
-def test_a_run_resumed_from_numpy_equals_the_uninterrupted_one(tmp_path):
-    t = trainer(agent_type="PS-US", stride=50)
-    whole, out = t.run_chunk(t.init([1, 2]), 300)
+def test_a_run_resumed_from_numpy_equals_the_uninterrupted_one(whole, tmp_path):
+    t = trainer(**MAIN)
     state, _ = t.run_chunk(t.init([1, 2]), 100)
     np.savez(tmp_path / "state.npz", **to_numpy(state))
     del state
     with np.load(tmp_path / "state.npz") as saved:
         resumed = t.from_numpy(dict(saved))
-    resumed, rest = t.run_chunk(resumed, 200)
-    assert_same(leaves(whole), leaves(resumed))
-    np.testing.assert_array_equal(np.asarray(rest.mean_reward), np.asarray(out.mean_reward)[:, 2:])
+    resumed, second = t.run_chunk(resumed, 100)
+    resumed, third = t.run_chunk(resumed, 100)
+    whole_state, out = whole
+    assert_same(leaves(whole_state), leaves(resumed))
+    np.testing.assert_array_equal(np.concatenate([np.asarray(second.mean_reward), np.asarray(third.mean_reward)], 1),
+                                  np.asarray(out.mean_reward)[:, 2:])
 
 
 def test_a_saved_state_with_a_missing_array_is_one_clear_line():
-    t = trainer(agent_type="PS-US", stride=50)
-    arrays = to_numpy(t.init([0]))
+    t = trainer(**MAIN)
+    arrays = to_numpy(t.init([1, 2]))
     del arrays[".step"]
     with pytest.raises(ValueError, match=r"^saved run state lacks \.step \(and 0 more\)$"):
         t.from_numpy(arrays)
 
 
 def test_the_seed_decides_the_run():
-    t = trainer(agent_type="PS-US", stride=50)
-    a, _ = t.run_chunk(t.init([4, 4, 9]), 100)
-    assert_same(leaves(a, 0), leaves(a, 1))
-    assert not np.array_equal(np.asarray(a.agents.params.output[0]), np.asarray(a.agents.params.output[2]))
+    t = trainer(**MAIN)
+    same, _ = t.run_chunk(t.init([4, 4]), 100)
+    assert_same(leaves(same, 0), leaves(same, 1))
+    other, _ = t.run_chunk(t.init([4, 1]), 100)
+    assert_same(leaves(same, 0), leaves(other, 0))
+    assert not np.array_equal(np.asarray(other.agents.params.output[0]), np.asarray(other.agents.params.output[1]))
 
 
 def test_the_measures_are_those_of_the_per_step_rewards():
-    # stride 1: mean_reward is every step's reward
-    t = trainer(agent_type="PS-PS", stride=1, window=20, threshold=-0.45)
-    state, out = t.run_chunk(t.init([0, 1, 2]), 400)
+    # stride 1: mean_reward is every step's reward. Rewards are multiples of 0.1, so a mean of 20
+    # is a multiple of 0.005 and never within rounding of the threshold −0.4525.
+    t = trainer(agent_type="PS-PS", stride=1, window=20, threshold=-0.4525)
+    state, out = t.run_chunk(t.init([0, 1]), 400)
     rewards = np.asarray(out.mean_reward)                 # [R, 400, A]
     np.testing.assert_array_equal(np.asarray(out.step)[0], np.arange(1, 401))
     kernel = np.ones(20) / 20
-    for r in range(3):
+    for r in range(2):
         for a in range(4):
             ma = np.convolve(rewards[r, :, a], kernel, mode="valid")  # ma[k] ends at step k + 20
             got = np.asarray(out.moving_average)[r, :, a]
             assert np.isnan(got[:19]).all()
             np.testing.assert_allclose(got[19:], ma, atol=1e-5)
-            above = np.flatnonzero(ma > -0.45 + 1e-5)
+            above = np.flatnonzero(ma > -0.4525)
             first = int(np.asarray(state.first_above)[r, a])
-            if first >= 0:
-                assert first - 20 in (above[0], above[0] - 1) or abs(ma[first - 20] + 0.45) < 1e-5
-            else:
-                assert (ma <= -0.45 + 1e-5).all()
+            assert first == (above[0] + 20 if above.size else -1)
     np.testing.assert_allclose(final_performance(state), rewards[:, -20:].mean(axis=1), atol=1e-5)
     assert (np.asarray(state.first_above) >= 0).any()
 
@@ -114,9 +135,9 @@ def test_best_and_worst_are_the_first_and_the_last_to_cross_the_threshold():
 
 
 def test_n_steps_must_be_a_multiple_of_the_stride():
-    t = trainer(agent_type="PS-US", stride=50)
+    t = trainer(**MAIN)
     with pytest.raises(ValueError, match="n_steps must be a positive multiple of stride 50, not 75"):
-        t.run_chunk(t.init([0]), 75)
+        t.run_chunk(t.init([1, 2]), 75)
     with pytest.raises(ValueError, match="agent type must be one of"):
         RunConfig(agent_type="US-US")
 
@@ -132,6 +153,6 @@ def test_the_agents_learn_to_do_better_than_at_the_start():
 
 def test_measure_throughput_counts_agent_steps():
     cfg = RunConfig(agent_type="PS-PS", stride=50, agent=AgentConfig(batch_size=8))
-    result = measure_throughput(cfg, n_runs=2, n_steps=100, repeats=1)
-    assert result["n_runs"] == 2 and result["n_steps"] == 100
-    assert result["agent_steps_per_second"] == pytest.approx(2 * 100 * 4 / result["seconds"])
+    result = measure_throughput(cfg, n_runs=2, n_steps=50, repeats=1)
+    assert result["n_runs"] == 2 and result["n_steps"] == 50
+    assert result["agent_steps_per_second"] == pytest.approx(2 * 50 * 4 / result["seconds"])

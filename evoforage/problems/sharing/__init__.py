@@ -6,7 +6,14 @@ transition sent a step; its author, title and year are still to be filled in her
 * :mod:`.layout`: the map, the moves and the goal cells (plain numpy);
 * :mod:`.world`: the grid world as pure JAX functions (:class:`WorldConfig`, :class:`World`);
 * :mod:`.reference`: the same rules in pure Python/numpy (:class:`ReferenceWorld`);
-* :mod:`.messages`: the message shuffle (:func:`shuffle_messages`).
+* :mod:`.messages`: the message shuffle (:func:`shuffle_messages`);
+* :mod:`.replay`: the replay memory, a ring of 50 transitions with proportional priorities;
+* :mod:`.dqn`: the network, the double-DQN TD error, one optax update, ε-greedy;
+* :mod:`.agents`: :class:`AgentConfig`, the five agent types (:data:`AGENT_TYPES`: PS-None,
+  PS-US, PS-PS, PS-PUS, PUS-PS) and an agent's step (:class:`Agent`);
+* :mod:`.training`: runs of the world, its agents and the messages, ``lax.scan`` over steps and
+  ``vmap`` over runs (:class:`RunConfig`, :class:`Trainer`), the thesis's measures and
+  :func:`measure_throughput`.
 
 JAX is an optional extra (``pip install evoforage[sharing]``); nothing else in evoforage imports
 this package.
