@@ -35,7 +35,7 @@ import jax.numpy as jnp
 import numpy as np
 
 from .agents import Agent, AgentConfig, AgentState, agent_type
-from .messages import shuffle_messages
+from .messages import Transition, shuffle_messages
 from .world import World, WorldConfig, WorldState
 
 
@@ -125,7 +125,7 @@ class Trainer:
             state.agents, observations, act_keys, step)
         world, rewards, next_observations = self.world._step(state.world, actions, world_key)
         (received, received_sent), _ = shuffle_messages((messages, sent), shuffle_key)
-        own = type(messages)(observations, actions, rewards, next_observations)
+        own = Transition(observations, actions, rewards, next_observations)
         agents = jax.vmap(self.agent.learn, in_axes=(0, 0, 0, 0, 0, None))(
             state.agents, own, received, received_sent, learn_keys, step)
 
