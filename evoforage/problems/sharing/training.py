@@ -86,6 +86,7 @@ class Trainer:
         wc = config.world
         shape = (wc.history, 3, wc.window, wc.window)
         self.agent = Agent(config.agent, agent_type(config.agent_type), shape)
+        self._init_batch = jax.jit(jax.vmap(self._init))
         self._chunks = {}
 
     # -- state ---------------------------------------------------------------------------------
@@ -101,7 +102,7 @@ class Trainer:
     def init(self, seeds) -> RunState:
         """A batch of fresh runs, one for each seed (leading axis: the runs)."""
         seeds = jnp.asarray(np.asarray(seeds, dtype=np.uint32))
-        return jax.jit(jax.vmap(self._init))(seeds)
+        return self._init_batch(seeds)
 
     def from_numpy(self, arrays: dict) -> RunState:
         """The batch of runs saved by :func:`to_numpy`."""
