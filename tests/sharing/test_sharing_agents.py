@@ -114,6 +114,7 @@ def test_the_target_network_is_refreshed_every_target_period_steps():
 
 @pytest.mark.parametrize("kw, message", [
     ({"batch_size": 0}, "batch_size must be a positive integer"),
+    ({"buffer_size": 1}, "buffer_size must be an integer of at least 2"),
     ({"target_period": 2.5}, "target_period must be a positive integer"),
     ({"gamma": 1.5}, "gamma must be in [0, 1]"),
     ({"optimizer": "rmsprop"}, "optimizer must be one of"),

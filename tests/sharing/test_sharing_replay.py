@@ -96,3 +96,13 @@ def test_gather_returns_the_transitions_of_the_slots():
     batch = replay.gather(memory, jnp.array([2, 0, 2]))
     np.testing.assert_array_equal(np.asarray(batch.reward), [2, 0, 2])
     np.testing.assert_array_equal(np.asarray(batch.observation[:, 0, 0, 0, 0]), [2, 0, 2])
+
+
+@pytest.mark.parametrize("valid", [(True, True), (True, False), (False, True), (False, False)])
+def test_adding_two_at_once_is_adding_them_one_after_the_other(valid):
+    memory = memory_with([1.0, 2.0, 3.0], capacity=4)  # next slot 3: the second entry wraps to 0
+    pair = Transition(*(jnp.stack([a, b]) for a, b in zip(transition(7), transition(8))))
+    together = replay.add_many(memory, pair, jnp.array([5.0, 6.0]), jnp.array(valid))
+    one_by_one = replay.add(replay.add(memory, transition(7), 5.0, valid[0]), transition(8), 6.0, valid[1])
+    for a, b in zip(jax.tree_util.tree_leaves(together), jax.tree_util.tree_leaves(one_by_one)):
+        np.testing.assert_array_equal(np.asarray(a), np.asarray(b))

@@ -98,7 +98,9 @@ class AgentConfig:
     def __post_init__(self):
         if not self.hidden or any(int(h) < 1 for h in self.hidden):
             raise ValueError(f"hidden must be one or more positive layer sizes, not {self.hidden!r}")
-        for name in ("buffer_size", "epsilon_steps", "prioritisation_steps", "batch_size", "target_period"):
+        if not isinstance(self.buffer_size, int) or self.buffer_size < 2:
+            raise ValueError(f"buffer_size must be an integer of at least 2 (a step stores two transitions), not {self.buffer_size!r}")
+        for name in ("epsilon_steps", "prioritisation_steps", "batch_size", "target_period"):
             value = getattr(self, name)
             if not isinstance(value, int) or value < 1:
                 raise ValueError(f"{name} must be a positive integer, not {value!r}")
@@ -176,7 +178,13 @@ class Agent:
             chance = prioritised_chance(self.kind.message, step, cfg.prioritisation_steps)
             slot = replay.sample(agent.memory, message_key, 1, cfg.alpha, chance)[0]
             sent = agent.memory.size > 0
-        message = jax.tree_util.tree_map(lambda column: column[slot], agent.memory.transitions)
+        # The message is read by a one-hot contraction rather than an indexed gather: XLA fuses a
+        # gather into the write of the received message into the same memories, which then can
+        # no longer be updated in place and are copied every step. The contraction is exact.
+        pick = jax.nn.one_hot(slot, cfg.buffer_size, dtype=jnp.float32)
+        message = jax.tree_util.tree_map(
+            lambda column: jnp.tensordot(pick, column.astype(jnp.float32), axes=1).astype(column.dtype),
+            agent.memory.transitions)
         return action, message, sent
 
     def learn(self, agent: AgentState, own: Transition, received: Transition, received_sent,
@@ -184,15 +192,14 @@ class Agent:
         """Store ``own`` and (if ``received_sent``) ``received``, then one learning step."""
         cfg = self.config
         memory = agent.memory
+        pair = jax.tree_util.tree_map(lambda a, b: jnp.stack([a, b]), own, received)
         if cfg.insert_priority == "td":
-            pair = jax.tree_util.tree_map(lambda a, b: jnp.stack([a, b]), own, received)
             delta = dqn.td_errors(agent.params, agent.target, pair, cfg.gamma, cfg.leaky_slope)
-            own_priority, received_priority = jnp.abs(delta) + jnp.float32(cfg.priority_epsilon)
-            memory = replay.add(memory, own, own_priority)
-            memory = replay.add(memory, received, received_priority, received_sent)
+            priorities = jnp.abs(delta) + jnp.float32(cfg.priority_epsilon)
         else:
-            memory = replay.add(memory, own, replay.max_priority(memory))
-            memory = replay.add(memory, received, replay.max_priority(memory), received_sent)
+            # own first: the received one then meets the same largest priority
+            priorities = jnp.full(2, replay.max_priority(memory))
+        memory = replay.add_many(memory, pair, priorities, jnp.stack([jnp.bool_(True), received_sent]))
 
         chance = prioritised_chance(self.kind.learning, step, cfg.prioritisation_steps)
         slots = replay.sample(memory, key, cfg.batch_size, cfg.alpha, chance)

@@ -64,18 +64,27 @@ def max_priority(replay: Replay) -> jax.Array:
 def add(replay: Replay, transition: Transition, priority: jax.Array, valid: jax.Array = True) -> Replay:
     """``replay`` with ``transition`` stored at priority ``priority`` over the oldest entry, or
     unchanged when ``valid`` is False (a message that carries nothing)."""
-    valid = jnp.asarray(valid, bool)
-    slot = replay.next
+    one = jax.tree_util.tree_map(lambda leaf: jnp.asarray(leaf)[None], transition)
+    return add_many(replay, one, jnp.reshape(jnp.asarray(priority, jnp.float32), (1,)),
+                    jnp.reshape(jnp.asarray(valid, bool), (1,)))
+
+
+def add_many(replay: Replay, transitions: Transition, priorities: jax.Array, valid: jax.Array) -> Replay:
+    """``replay`` with the valid ones of ``transitions`` (leading axis: at most ``capacity``
+    entries) stored in order, as if by :func:`add` one after the other. One scatter writes them
+    all, so that XLA can update the memory in place."""
     capacity = replay.priorities.shape[0]
+    valid = jnp.asarray(valid, bool)
+    rank = jnp.cumsum(valid.astype(jnp.int32)) - 1
+    slots = jnp.where(valid, (replay.next + rank) % capacity, capacity)  # out of range: dropped
 
-    def put(column, value):
-        return column.at[slot].set(jnp.where(valid, value, column[slot]))
+    def put(column, values):
+        return column.at[slots].set(values.astype(column.dtype), mode="drop")
 
-    transitions = jax.tree_util.tree_map(put, replay.transitions, transition)
-    priorities = put(replay.priorities, jnp.asarray(priority, jnp.float32))
-    step = valid.astype(jnp.int32)
-    return Replay(transitions, priorities, jnp.minimum(replay.size + step, capacity),
-                  (replay.next + step) % capacity)
+    stored_transitions = jax.tree_util.tree_map(put, replay.transitions, transitions)
+    count = jnp.sum(valid.astype(jnp.int32))
+    return Replay(stored_transitions, put(replay.priorities, jnp.asarray(priorities, jnp.float32)),
+                  jnp.minimum(replay.size + count, capacity), (replay.next + count) % capacity)
 
 
 def probabilities(replay: Replay, alpha: float, prioritised_chance) -> jax.Array:
