@@ -56,7 +56,7 @@ import numba
 import numpy as np
 
 from evoforage.engine.interpreter import (
-    FIRST_PRIMITIVE_OP, TreeEncoder, TreeInterpreter, UnsupportedPrimitive, make_kernel,
+    FIRST_PRIMITIVE_OP, RecordEncoder, TreeInterpreter, make_kernel,
 )
 from evoforage.engine.psets import TypedPrimitiveSet
 
@@ -224,33 +224,21 @@ _COLUMN_TERMINALS = {"Straight": STRAIGHT, "RandomStep": RANDOM_STEP, "Follow": 
                      "RandomAction": RANDOM_ACTION}
 
 
-class AntEncoder(TreeEncoder):
+class AntEncoder(RecordEncoder):
+    set_name = "ants"
     value_width = 1
     root_type = Direction
     if_function = staticmethod(if_then_else)
     op_names = {v: k for k, v in OPCODES.items()}
-
-    def __init__(self, pset):
-        if pset.name != "ants":
-            raise UnsupportedPrimitive(f"primitive set {pset.name!r} is not the ants set")
-        super().__init__(pset)
+    primitive_ops = _PRIMITIVE_OPS
+    column_terminals = _COLUMN_TERMINALS
+    column_op = OP_COLUMN
 
     def terminal(self, node) -> None:
-        name = node.value
-        if name in _COLUMN_TERMINALS:
-            self.emit(OP_COLUMN, _COLUMN_TERMINALS[name], push=1)
-        elif name == "Laid":
+        if node.value == "Laid":
             self.emit(OP_LAID, push=1)
         else:
             super().terminal(node)
-
-    def primitive(self, node, children) -> None:
-        op = _PRIMITIVE_OPS.get(node.name)
-        if op is None:
-            raise UnsupportedPrimitive(f"primitive {node.name!r} is not known to the interpreter")
-        for child in children:
-            self.visit(child)
-        self.emit(op, push=1 - len(children))
 
 
 @numba.njit(inline="always")

@@ -56,7 +56,7 @@ import numba
 import numpy as np
 
 from evoforage.engine.interpreter import (
-    FIRST_PRIMITIVE_OP, TreeEncoder, TreeInterpreter, UnsupportedPrimitive, make_kernel,
+    FIRST_PRIMITIVE_OP, RecordEncoder, TreeInterpreter, make_kernel,
 )
 from evoforage.engine.psets import TypedPrimitiveSet
 
@@ -328,31 +328,15 @@ _PRIMITIVE_OPS = {"Next": OP_NEXT, "Step": OP_STEP, "Sees": OP_SEES, "Saw": OP_S
 _COLUMN_TERMINALS = {"RandomAction": RANDOM_ACTION, "GoalSeen": GOAL_SEEN}
 
 
-class SharingEncoder(TreeEncoder):
+class SharingEncoder(RecordEncoder):
+    set_name = "sharing"
     value_width = 1
     root_type = Action
     if_function = staticmethod(if_then_else)
     op_names = {v: k for k, v in OPCODES.items()}
-
-    def __init__(self, pset):
-        if pset.name != "sharing":
-            raise UnsupportedPrimitive(f"primitive set {pset.name!r} is not the sharing set")
-        super().__init__(pset)
-
-    def terminal(self, node) -> None:
-        name = node.value
-        if name in _COLUMN_TERMINALS:
-            self.emit(OP_COLUMN, _COLUMN_TERMINALS[name], push=1)
-        else:
-            super().terminal(node)
-
-    def primitive(self, node, children) -> None:
-        op = _PRIMITIVE_OPS.get(node.name)
-        if op is None:
-            raise UnsupportedPrimitive(f"primitive {node.name!r} is not known to the interpreter")
-        for child in children:
-            self.visit(child)
-        self.emit(op, push=1 - len(children))
+    primitive_ops = _PRIMITIVE_OPS
+    column_terminals = _COLUMN_TERMINALS
+    column_op = OP_COLUMN
 
 
 @numba.njit(inline="always")

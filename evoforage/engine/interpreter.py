@@ -341,6 +341,44 @@ class TreeEncoder:
                            self.value_width)
 
 
+class RecordEncoder(TreeEncoder):
+    """An encoder for a primitive set whose trees read a per-individual **record** of
+    columns (the ant's or the agent's senses, built before the tree runs): each primitive is
+    one opcode that pops its children and pushes one value (:attr:`primitive_ops`), and each
+    terminal named in :attr:`column_terminals` pushes a record column with
+    :attr:`column_op`. The set's kernel implements the opcodes."""
+
+    #: the primitive set's name, checked so an encoder never takes another set's trees
+    set_name: ClassVar[str] = ""
+    #: primitive name -> opcode
+    primitive_ops: ClassVar[Mapping[str, int]] = {}
+    #: terminal name -> the record column it reads
+    column_terminals: ClassVar[Mapping[str, int]] = {}
+    #: the opcode that pushes a record column (its column in ``a``)
+    column_op: ClassVar[int] = -1
+
+    def __init__(self, pset):
+        if pset.name != self.set_name:
+            raise UnsupportedPrimitive(f"primitive set {pset.name!r} is not the "
+                                       f"{self.set_name} set")
+        super().__init__(pset)
+
+    def terminal(self, node) -> None:
+        name = node.value
+        if name in self.column_terminals:
+            self.emit(self.column_op, self.column_terminals[name], push=1)
+        else:
+            super().terminal(node)
+
+    def primitive(self, node, children) -> None:
+        op = self.primitive_ops.get(node.name)
+        if op is None:
+            raise UnsupportedPrimitive(f"primitive {node.name!r} is not known to the interpreter")
+        for child in children:
+            self.visit(child)
+        self.emit(op, push=1 - len(children))
+
+
 def link_programs(encoded: list[EncodedTree], n_inputs: int | None = None) -> Programs:
     """Pack encoded trees (e.g. from a per-tree-text cache) into one Programs; program ``p``
     is ``encoded[p]``. ``n_inputs``: require inputs this wide even if no tree reads them all."""
