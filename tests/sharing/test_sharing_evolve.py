@@ -188,3 +188,26 @@ def test_bench_counts_the_environment_steps_of_a_generation(with_sharing, capsys
     assert out["agent_steps_per_evaluation"] == 4 * 2 * 40
     assert out["generation_s"] > 0 and out["cold_generation_s"] > 0  # no timing race here
     assert 0.5 < out["world_share"] + out["records_share"] + out["trees_share"] <= 1.0
+
+
+def test_study_projection_is_the_study_s_agent_steps_over_the_rate():
+    from evoforage.problems.sharing.training import study_projection
+
+    # 5 types x 3 tasks x 50 runs x 50 000 steps x 4 agents = 1.5e8 agent-steps
+    assert study_projection(10_000.0) == pytest.approx(1.5e8 / 10_000 / 3600)
+    assert study_projection(10_000.0, runs=2, steps=2000) == pytest.approx(
+        5 * 3 * 2 * 2000 * 4 / 10_000 / 3600)
+
+
+def test_bench_learners_times_each_vision_and_projects_the_study(with_sharing, capsys):
+    assert run_cli(["bench", "--problem", "sharing", "--learners", "--vision", "3x1",
+                    "--runs", "2", "--steps", "100", "--json"]) == 0
+    out = json.loads(capsys.readouterr().out)
+    (row,) = out["visions"]
+    assert (row["window"], row["history"]) == (3, 1) and row["agent_steps_per_s"] > 0
+    assert row["study_hours"] == pytest.approx(1.5e8 / row["agent_steps_per_s"] / 3600)
+    assert out["study_hours"] == row["study_hours"]
+    assert out["layout"] == "one process, 2 runs vmapped" and out["batch_size"] == 32
+    assert run_cli(["bench", "--problem", "sharing", "--learners", "--vision", "4x1"]) == 2
+    assert run_cli(["bench", "--problem", "sharing", "--learners", "--steps", "150"]) == 2
+    assert "multiple of the curves' stride 100" in capsys.readouterr().err

@@ -9,6 +9,7 @@ benchmarking an experiment without the ``[sharing]`` extra is one line and exit 
 from __future__ import annotations
 
 from evoforage.argtypes import positive_int
+from evoforage.errors import ConfigError
 from evoforage.problems import ProblemPlugin
 from evoforage.problems.sharing.problem import (
     N_AGENTS, PRESETS, SharingExperiment, SharingProblem, require_jax,
@@ -72,6 +73,17 @@ class SharingPlugin(ProblemPlugin):
         parser.add_argument("--task", type=int, choices=[1, 2, 3], help="default 1")
         parser.add_argument("--window", type=int, choices=[3, 5, 7, 9], help="default 3")
         parser.add_argument("--history", type=positive_int, help="default 1")
+        parser.add_argument("--learners", action="store_true",
+                            help="time the DQN agents instead: agent-steps per second for each "
+                                 "vision setting, and the thesis's whole study projected")
+        parser.add_argument("--vision", action="append", choices=["3x1", "3x5", "9x1", "9x5"],
+                            help="with --learners: N x H settings to time (repeatable; default "
+                                 "all four)")
+        parser.add_argument("--runs", type=positive_int, default=10,
+                            help="with --learners: runs vmapped in one process (default 10)")
+        parser.add_argument("--steps", type=positive_int, default=200,
+                            help="with --learners: steps per timed chunk, a multiple of 100 "
+                                 "(default 200)")
         parser.add_argument("--json", action="store_true", help="print one JSON object")
         parser.set_defaults(func=cmd_bench)
         return True
@@ -100,6 +112,8 @@ def cmd_bench(args) -> int:
     from evoforage.problems.sharing.problem import bench
 
     require_jax()
+    if args.learners:
+        return _bench_learners(args)
     out = bench(args.preset, args.seed, task=args.task, window=args.window, history=args.history)
     if args.json:
         print(json.dumps(out, indent=2))
@@ -109,4 +123,29 @@ def cmd_bench(args) -> int:
     for key, value in out.items():
         print(f"  {key:28s} {value:14.4g}" if isinstance(value, float) else
               f"  {key:28s} {value!s:>14}")
+    return 0
+
+
+def _bench_learners(args) -> int:
+    import json
+
+    from evoforage.problems.sharing.training import THESIS_VISIONS, RunConfig, learner_bench
+
+    stride = RunConfig().stride
+    if args.steps % stride:
+        raise ConfigError("--steps", None, "", f"with --learners a multiple of the curves' "
+                          f"stride {stride}, not {args.steps}")
+    visions = ([tuple(int(x) for x in v.split("x")) for v in args.vision] if args.vision
+               else THESIS_VISIONS)
+    out = learner_bench(visions, n_runs=args.runs, n_steps=args.steps)
+    if args.json:
+        print(json.dumps(out, indent=2))
+        return 0
+    print(f"evoforage bench --problem sharing --learners: DQN agents, task 1, PS-PS, learning "
+          f"included, B = {out['batch_size']}, {out['layout']}")
+    for row in out["visions"]:
+        print(f"  N {row['window']} H {row['history']}: {row['agent_steps_per_s']:10,.0f} "
+              f"agent-steps/s; its 15 configurations x 50 runs x 50 000 steps: "
+              f"{row['study_hours']:6.1f} h")
+    print(f"  the whole study (the settings above): {out['study_hours']:.1f} h")
     return 0

@@ -202,3 +202,34 @@ def measure_throughput(config: RunConfig, n_runs: int = 1, n_steps: int = 1000, 
     agent_steps = n_runs * n_steps * config.world.n_agents
     return {"n_runs": n_runs, "n_steps": n_steps, "seconds": min(times),
             "agent_steps_per_second": agent_steps / min(times)}
+
+
+#: the thesis's vision settings (window N, history H) and its study's size per setting
+THESIS_VISIONS = ((3, 1), (3, 5), (9, 1), (9, 5))
+THESIS_STUDY = {"types": 5, "tasks": 3, "runs": 50, "steps": 50_000}
+
+
+def study_projection(agent_steps_per_second: float, n_agents: int = 4, **study) -> float:
+    """Hours for one vision setting of the thesis's study (every type and task, ``runs`` runs
+    of ``steps`` steps) at a measured rate, one configuration after another."""
+    size = {**THESIS_STUDY, **study}
+    agent_steps = size["types"] * size["tasks"] * size["runs"] * size["steps"] * n_agents
+    return agent_steps / agent_steps_per_second / 3600.0
+
+
+def learner_bench(visions=THESIS_VISIONS, n_runs: int = 10, n_steps: int = 200,
+                  repeats: int = 2, agent: AgentConfig | None = None) -> dict:
+    """The DQN agents' throughput (learning included; task 1, PS-PS) for each vision setting,
+    ``n_runs`` runs vmapped in this one process (the layout measured), and the thesis's whole
+    study projected from it."""
+    agent = agent or AgentConfig()
+    rows = []
+    for window, history in visions:
+        config = RunConfig(world=WorldConfig(task=1, window=window, history=history),
+                           agent_type="PS-PS", agent=agent)
+        rate = measure_throughput(config, n_runs, n_steps, repeats)["agent_steps_per_second"]
+        rows.append({"window": window, "history": history, "agent_steps_per_s": rate,
+                     "study_hours": study_projection(rate)})
+    return {"layout": f"one process, {n_runs} runs vmapped", "batch_size": agent.batch_size,
+            "target_period": agent.target_period, "visions": rows,
+            "study_hours": sum(r["study_hours"] for r in rows)}
