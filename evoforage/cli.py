@@ -162,7 +162,7 @@ def _report_cost(args) -> int:
     if plugin.name != "foraging":
         raise ConfigError(args.cost, None, "problem", "--cost projects foraging studies only")
     try:
-        measured = measure(open_db(args.db))
+        measured = measure(open_db(args.db), args.run)
     except ValueError as err:
         raise ConfigError(args.db, None, "", str(err)) from None
     projections = [project(measured, experiments, w) for w in args.cost_workers or [2, 64]]
@@ -170,7 +170,7 @@ def _report_cost(args) -> int:
         print_json({"measured": measured.to_dict(), "study": name, "projected": projections})
         return 0
     m = measured
-    print(f"measured in {args.db}: {m.runs} runs, {m.evaluations:,} evaluations, "
+    print(f"measured in {args.db}{' (the runs given)' if args.run else ''}: {m.runs} runs, {m.evaluations:,} evaluations, "
           f"{m.world_steps:,} world steps in {m.wall_seconds / 60:.1f} min of wall time: "
           f"{1e6 * m.seconds_per_step:.1f} µs a world step on one worker, everything included")
     first = projections[0]
@@ -192,6 +192,8 @@ def cmd_report(args) -> int:
     for flag in ("claims", "cost"):
         if getattr(args, flag) and not args.study:
             raise ConfigError(f"--{flag}", None, "", f"--{flag} goes with --study")
+    if args.run and not args.cost:
+        raise ConfigError("--run", None, "", "--run goes with --study --cost")
     if args.study and args.cost:
         return _report_cost(args)
     if args.study and args.claims:
@@ -422,6 +424,8 @@ def build_parser(evolve_problem: str = DEFAULT_PROBLEM) -> argparse.ArgumentPars
                           "projected wall time of STUDY.yaml's runs")
     rep.add_argument("--cost-workers", type=positive_int, action="append", metavar="N",
                      help="with --cost: project on N workers (repeatable; default 2 and 64)")
+    rep.add_argument("--run", type=positive_int, action="append", metavar="RUN_ID",
+                     help="with --cost: measure these runs only (repeatable; default all)")
     rep.set_defaults(func=cmd_report)
 
     show = sub.add_parser("show", help="the best individual's trees of a run")

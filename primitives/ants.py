@@ -226,7 +226,6 @@ _COLUMN_TERMINALS = {"Straight": STRAIGHT, "RandomStep": RANDOM_STEP, "Follow": 
 
 class AntEncoder(RecordEncoder):
     set_name = "ants"
-    value_width = 1
     root_type = Direction
     if_function = staticmethod(if_then_else)
     op_names = {v: k for k, v in OPCODES.items()}

@@ -330,7 +330,6 @@ _COLUMN_TERMINALS = {"RandomAction": RANDOM_ACTION, "GoalSeen": GOAL_SEEN}
 
 class SharingEncoder(RecordEncoder):
     set_name = "sharing"
-    value_width = 1
     root_type = Action
     if_function = staticmethod(if_then_else)
     op_names = {v: k for k, v in OPCODES.items()}

@@ -48,6 +48,8 @@ def test_measure_divides_wall_time_by_the_critical_path(tmp_path):
     assert m.wall_seconds == 9.0 and m.critical_steps == 6 + 10 + 8  # serial: 4 + 4
     assert m.seconds_per_step == pytest.approx(9.0 / 24)
     assert sorted(m.steps_by_task) == ["large", "medium"]
+    only = measure(RunStore(tmp_path / "m.db", read_only=True).conn, [serial])
+    assert (only.runs, only.wall_seconds, only.critical_steps) == (1, 2.0, 8)
 
 
 def _experiments(text):
@@ -89,11 +91,16 @@ def test_report_cost_from_a_study_database(tmp_path, capsys):
     assert main(["report", "--study", "--db", str(db), "--cost", str(study)]) == 0
     text = capsys.readouterr().out
     assert "µs a world step" in text and "64 workers" in text
+    assert main(["report", "--study", "--db", str(db), "--cost", str(study), "--run", "1",
+                 "--json"]) == 0
+    assert json.loads(capsys.readouterr().out)["measured"] == out["measured"]
 
 
 def test_cost_needs_study_and_a_foraging_database(tmp_path, capsys):
     assert main(["report", "--cost", "studies/paper.yaml"]) == 2
     assert "--cost goes with --study" in capsys.readouterr().err
+    assert main(["report", "--study", "--run", "1"]) == 2
+    assert "--run goes with --study --cost" in capsys.readouterr().err
     empty = tmp_path / "e.db"
     RunStore(empty).close()
     assert main(["report", "--study", "--db", str(empty), "--cost", "studies/paper.yaml"]) == 2

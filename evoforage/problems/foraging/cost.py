@@ -56,13 +56,16 @@ class MeasuredCost:
                 "mean_steps_by_task": {t: float(s.mean()) for t, s in self.steps_by_task.items()}}
 
 
-def measure(conn) -> MeasuredCost:
-    """The cost of the foraging runs' finished generations in a study database: their wall
-    time over the world steps of each generation's critical path (its evaluations' episode
-    lengths, in the order they were handed out, on the run's workers)."""
+def measure(conn, run_ids=None) -> MeasuredCost:
+    """The cost of the foraging runs' finished generations in a study database (of
+    ``run_ids`` only, if given): their wall time over the world steps of each generation's
+    critical path (its evaluations' episode lengths, in the order they were handed out, on
+    the run's workers)."""
     workers, tasks = {}, {}
     for run_id, config, labels in conn.execute(
             "SELECT run_id, config_json, labels_json FROM runs WHERE problem = 'foraging'"):
+        if run_ids and run_id not in run_ids:
+            continue
         executor = json.loads(config).get("executor", {})
         workers[run_id] = 1 if executor.get("kind") == "serial" else executor.get("workers") or 1
         tasks[run_id] = json.loads(labels).get("task", "?")
