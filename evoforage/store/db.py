@@ -208,40 +208,57 @@ class RunStore:
                          checkpoint: dict, wall_seconds: float) -> None:
         """Everything about one generation, atomically. ``individuals`` are
         ``(idx, tree, fitness, size, height, origin, parents)`` rows."""
-        s = stats
         with self._transaction():
-            self.conn.execute(
-                "INSERT INTO generations (run_id, generation, best_individual_fitness,"
-                " mean_individual_fitness, median_individual_fitness, best_team_fitness,"
-                " mean_team_fitness, mean_size, max_size, mean_height, evaluations,"
-                " failed_evaluations, retried_evaluations, wall_seconds)"
-                " VALUES (?,?,?,?,?,?,?,?,?,?,?,?,?,?)",
-                (run_id, generation, _num(s.best_individual_fitness),
-                 _num(s.mean_individual_fitness), _num(s.median_individual_fitness),
-                 _num(s.best_team_fitness), _num(s.mean_team_fitness), s.mean_size, s.max_size,
-                 s.mean_height, s.evaluations, s.failed_evaluations, s.retried_evaluations,
-                 wall_seconds))
-            self.conn.executemany(
-                "INSERT INTO individuals (run_id, generation, idx, tree, fitness, size, height,"
-                " origin, parents) VALUES (?,?,?,?,?,?,?,?,?)",
-                [(run_id, generation, idx, tree, _num(fit), size, height, origin,
-                  json.dumps(parents)) for idx, tree, fit, size, height, origin, parents
-                 in individuals])
-            self.conn.executemany(
-                "INSERT INTO evaluations (run_id, generation, eval_idx, seed, members, fitness,"
-                " team_fitness, individual_fitness, metrics_json, failed, attempts, error)"
-                " VALUES (?,?,?,?,?,?,?,?,?,?,?,?)",
-                [(run_id, generation, e.index, int(e.seed), json.dumps(list(e.members)),
-                  _num(e.fitness), _num(e.team_fitness),
-                  None if e.individual_fitness is None else json.dumps(list(e.individual_fitness)),
-                  _json(e.metrics), int(e.failed), int(e.attempts), e.error)
-                 for e in evaluations])
-            self.conn.execute("INSERT OR REPLACE INTO checkpoints VALUES (?,?,?)",
-                              (run_id, generation, json.dumps(checkpoint)))
-            self.conn.execute(
-                "UPDATE runs SET generations_done = ?, updated_at = ?,"
-                " wall_seconds = wall_seconds + ? WHERE run_id = ?",
-                (generation + 1, time.time(), wall_seconds, run_id))
+            self._insert_generation(run_id, generation, stats, individuals, evaluations,
+                                    checkpoint, wall_seconds)
+
+    def write_learner_chunks(self, chunks: list[tuple], wall_seconds: float,
+                             finished: bool) -> None:
+        """One chunk of steps of a group of learner runs (runs with no trees), atomically:
+        ``chunks`` are ``(run_id, chunk, stats, evaluation, checkpoint)``; ``finished``: the
+        runs end with it."""
+        with self._transaction():
+            for run_id, chunk, stats, evaluation, checkpoint in chunks:
+                self._insert_generation(run_id, chunk, stats, [], [evaluation], checkpoint,
+                                        wall_seconds)
+                if finished:
+                    self.conn.execute("UPDATE runs SET status = 'finished', error = NULL"
+                                      " WHERE run_id = ?", (run_id,))
+
+    def _insert_generation(self, run_id, generation, s: GenerationStats, individuals,
+                           evaluations, checkpoint, wall_seconds) -> None:
+        self.conn.execute(
+            "INSERT INTO generations (run_id, generation, best_individual_fitness,"
+            " mean_individual_fitness, median_individual_fitness, best_team_fitness,"
+            " mean_team_fitness, mean_size, max_size, mean_height, evaluations,"
+            " failed_evaluations, retried_evaluations, wall_seconds)"
+            " VALUES (?,?,?,?,?,?,?,?,?,?,?,?,?,?)",
+            (run_id, generation, _num(s.best_individual_fitness),
+             _num(s.mean_individual_fitness), _num(s.median_individual_fitness),
+             _num(s.best_team_fitness), _num(s.mean_team_fitness), s.mean_size, s.max_size,
+             s.mean_height, s.evaluations, s.failed_evaluations, s.retried_evaluations,
+             wall_seconds))
+        self.conn.executemany(
+            "INSERT INTO individuals (run_id, generation, idx, tree, fitness, size, height,"
+            " origin, parents) VALUES (?,?,?,?,?,?,?,?,?)",
+            [(run_id, generation, idx, tree, _num(fit), size, height, origin,
+              json.dumps(parents)) for idx, tree, fit, size, height, origin, parents
+             in individuals])
+        self.conn.executemany(
+            "INSERT INTO evaluations (run_id, generation, eval_idx, seed, members, fitness,"
+            " team_fitness, individual_fitness, metrics_json, failed, attempts, error)"
+            " VALUES (?,?,?,?,?,?,?,?,?,?,?,?)",
+            [(run_id, generation, e.index, int(e.seed), json.dumps(list(e.members)),
+              _num(e.fitness), _num(e.team_fitness),
+              None if e.individual_fitness is None else json.dumps(list(e.individual_fitness)),
+              _json(e.metrics), int(e.failed), int(e.attempts), e.error)
+             for e in evaluations])
+        self.conn.execute("INSERT OR REPLACE INTO checkpoints VALUES (?,?,?)",
+                          (run_id, generation, json.dumps(checkpoint)))
+        self.conn.execute(
+            "UPDATE runs SET generations_done = ?, updated_at = ?,"
+            " wall_seconds = wall_seconds + ? WHERE run_id = ?",
+            (generation + 1, time.time(), wall_seconds, run_id))
 
     def set_status(self, run_id: int, status: str, error: str | None = None) -> None:
         with self._transaction():

@@ -10,7 +10,8 @@ jnp = jax.numpy
 
 from evoforage.problems.sharing.agents import AgentConfig  # noqa: E402
 from evoforage.problems.sharing.training import (  # noqa: E402
-    RunConfig, Trainer, best_and_worst, final_performance, measure_throughput, to_numpy)
+    RunConfig, Trainer, final_performance, measure_throughput, to_numpy)
+from evoforage.problems.sharing.results import best_and_worst  # noqa: E402
 from evoforage.problems.sharing.world import WorldConfig  # noqa: E402
 
 TRAINERS = {}

@@ -34,6 +34,8 @@ from typing import Any, Iterable, Sequence
 
 import numpy as np
 
+from evoforage.analysis.stats import holm, mann_whitney_p
+
 from .experiments import EXPERIMENTS, make_experiment
 from .methods import TABLE_METHODS, MethodSpec, get_method
 
@@ -212,36 +214,13 @@ def evaluate(methods: Sequence[str], experiments: Sequence[str], *, steps: int =
 # ---------------------------------------------------------------------------
 
 
-def _pvalue(x: np.ndarray, y: np.ndarray) -> float:
-    from scipy.stats import mannwhitneyu
-
-    if len(x) < 2 or len(y) < 2:
-        return 1.0
-    if np.all(x == x[0]) and np.all(y == y[0]) and x[0] == y[0]:
-        return 1.0
-    return float(mannwhitneyu(x, y, alternative="two-sided").pvalue)
-
-
-def holm(pvalues: dict[Any, float], alpha: float = ALPHA) -> dict[Any, bool]:
-    """Holm–Bonferroni: which hypotheses are rejected (significant)."""
-    items = sorted(pvalues.items(), key=lambda kv: kv[1])
-    m = len(items)
-    out = {k: False for k in pvalues}
-    for i, (k, p) in enumerate(items):
-        if p <= alpha / (m - i):
-            out[k] = True
-        else:
-            break
-    return out
-
-
 def equivalence_classes(stats: Sequence[MethodStats], alpha: float = ALPHA
                         ) -> tuple[list[MethodStats], list[list[int]], dict[tuple[int, int], float]]:
     """Sort by last-10 % mean; return (sorted stats, classes as lists of
     indices into the sorted list, raw p-values by index pair)."""
     order = sorted(stats, key=lambda s: s.last10_total_bounty)
     n = len(order)
-    pv = {(i, j): _pvalue(order[i].last10_runs, order[j].last10_runs)
+    pv = {(i, j): mann_whitney_p(order[i].last10_runs, order[j].last10_runs)
           for i in range(n) for j in range(i + 1, n)}
     sig = holm(pv, alpha)
     classes: list[list[int]] = []

@@ -36,6 +36,8 @@ import numpy as np
 import pandas as pd
 from scipy.stats import mannwhitneyu, norm
 
+from evoforage.analysis.stats import holm
+
 ALPHA = 0.05
 TYPED_ONLY = ("1T", "3T", "8T")
 ADDED_TO_3U = ("8U", "4U3T", "4U4T")
@@ -88,15 +90,9 @@ class Claim:
 
 
 def _holm(pvalues: list[float]) -> list[bool]:
-    """Holm–Bonferroni step-down at ``ALPHA``: which hypotheses are rejected."""
-    order = sorted(range(len(pvalues)), key=lambda i: pvalues[i])
-    rejected = [False] * len(pvalues)
-    for rank, i in enumerate(order):
-        if pvalues[i] <= ALPHA / (len(pvalues) - rank):
-            rejected[i] = True
-        else:
-            break
-    return rejected
+    """Holm–Bonferroni step-down at ``ALPHA`` over a list: which hypotheses are rejected."""
+    rejected = holm(dict(enumerate(pvalues)), ALPHA)
+    return [rejected[i] for i in range(len(pvalues))]
 
 
 def _values(last: pd.DataFrame, morphology: str, task: str, measure: str) -> np.ndarray:

@@ -173,11 +173,14 @@ class Agent:
         epsilon = dqn.exploration_rate(step, cfg.epsilon_start, cfg.epsilon_end, cfg.epsilon_steps)
         action = dqn.epsilon_greedy(agent.params, observation, action_key, epsilon, cfg.leaky_slope, N_ACTIONS)
         if self.kind.message is None:
-            slot, sent = jnp.int32(0), jnp.bool_(False)
-        else:
-            chance = prioritised_chance(self.kind.message, step, cfg.prioritisation_steps)
-            slot = replay.sample(agent.memory, message_key, 1, cfg.alpha, chance)[0]
-            sent = agent.memory.size > 0
+            # nothing is read: a read of a constant slot is folded into a slice, which (as the
+            # gather below) makes XLA copy the memories every step, three times slower
+            message = jax.tree_util.tree_map(lambda column: jnp.zeros(column.shape[1:], column.dtype),
+                                             agent.memory.transitions)
+            return action, message, jnp.bool_(False)
+        chance = prioritised_chance(self.kind.message, step, cfg.prioritisation_steps)
+        slot = replay.sample(agent.memory, message_key, 1, cfg.alpha, chance)[0]
+        sent = agent.memory.size > 0
         # The message is read by a one-hot contraction rather than an indexed gather: XLA fuses a
         # gather into the write of the received message into the same memories, which then can
         # no longer be updated in place and are copied every step. The contraction is exact.

@@ -66,6 +66,11 @@ class SharingPlugin(ProblemPlugin):
 
         return [sharing_pset(exp.window, exp.history, exp.gp.max_depth)]
 
+    def register_commands(self, subparsers) -> None:
+        from evoforage.problems.sharing.cli import register
+
+        register(subparsers)
+
     def add_bench_arguments(self, parser) -> bool:
         parser.add_argument("--preset", choices=list(PRESETS), default="smoke",
                             help="the generation to measure (default smoke)")

@@ -16,7 +16,7 @@ The measures (thesis section 4.3, Table 4.6):
   (:func:`final_performance`; the thesis averages it over the agents and the runs);
 * the reward threshold: the step at which an agent's moving average first exceeds 0.1
   (``RunState.first_above``, −1 until it does); the *best* agent of a run is the first to cross,
-  the *worst* the last (:func:`best_and_worst`).
+  the *worst* the last (:func:`.results.best_and_worst`).
 
 The whole run state is a pytree of arrays: :func:`to_numpy` gives a flat dict of numpy arrays
 (for ``numpy.savez``) and :meth:`Trainer.from_numpy` rebuilds it, so a study can stop and
@@ -34,7 +34,9 @@ import jax
 import jax.numpy as jnp
 import numpy as np
 
+from . import dqn
 from .agents import Agent, AgentConfig, AgentState, agent_type
+from .layout import SIZE
 from .messages import Transition, shuffle_messages
 from .world import World, WorldConfig, WorldState
 
@@ -165,6 +167,37 @@ class Trainer:
         return self._chunks[n_strides](state)
 
 
+    def _visits(self, state: RunState, n_steps: int):
+        slope = self.config.agent.leaky_slope
+        key = jax.random.fold_in(state.key, 0x6865)  # a stream of its own: training's is untouched
+
+        def greedy(params, frames):
+            return jnp.argmax(dqn.q_values(params, frames[None], slope)[0]).astype(jnp.int32)
+
+        def one(carry, _):
+            world, key, counts = carry
+            key, world_key = jax.random.split(key)
+            actions = jax.vmap(greedy)(state.agents.params, world.frames)
+            world, _, _ = self.world._step(world, actions, world_key)
+            counts = counts.at[world.positions[:, 1], world.positions[:, 0]].add(1)
+            return (world, key, counts), None
+
+        counts = jnp.zeros((SIZE, SIZE), jnp.int32)
+        (_, _, counts), _ = jax.lax.scan(one, (state.world, key, counts), None, length=n_steps)
+        return counts
+
+    def visits(self, state: RunState, n_steps: int) -> jax.Array:
+        """int32 [R, 8, 8] (rows y, columns x): how often the runs' agents stood on each cell
+        over ``n_steps`` steps from ``state`` with learning off and greedy actions (the
+        thesis's heatmaps), counted after every step for all agents together."""
+        if not isinstance(n_steps, int) or n_steps < 1:
+            raise ValueError(f"n_steps must be a positive integer, not {n_steps!r}")
+        key = ("visits", n_steps)
+        if key not in self._chunks:
+            self._chunks[key] = jax.jit(jax.vmap(partial(self._visits, n_steps=n_steps)))
+        return self._chunks[key](state)
+
+
 def to_numpy(state: RunState) -> dict:
     """The run state as a flat dict of numpy arrays, named by their place in the pytree."""
     paths, _ = jax.tree_util.tree_flatten_with_path(state)
@@ -174,16 +207,6 @@ def to_numpy(state: RunState) -> dict:
 def final_performance(state: RunState) -> np.ndarray:
     """float [R, A]: every agent's mean reward over the last ``window`` steps of each run."""
     return np.asarray(jnp.mean(state.recent, axis=-2))
-
-
-def best_and_worst(first_above) -> tuple[np.ndarray, np.ndarray]:
-    """``(best, worst)`` agent index of every run [R]: the first and the last agent whose moving
-    average exceeded the threshold (an agent that never did counts as last; ties go to the lower
-    index)."""
-    first = np.asarray(first_above)
-    never = np.iinfo(np.int64).max
-    when = np.where(first < 0, never, first.astype(np.int64))
-    return np.argmin(when, axis=-1), np.argmax(when, axis=-1)
 
 
 def measure_throughput(config: RunConfig, n_runs: int = 1, n_steps: int = 1000, repeats: int = 3) -> dict:

@@ -1,0 +1,195 @@
+"""``evoforage sharing ...``: the DQN agents' study (``study``), its table (``table``) and its
+figures (``plot``). Bad input is one line and exit 2 (``ConfigError``/``StoreError`` reach the
+main entry); heavy imports happen inside the handlers."""
+
+from __future__ import annotations
+
+import argparse
+import sys
+from pathlib import Path
+
+from evoforage.argtypes import positive_int
+from evoforage.errors import ConfigError
+
+DEFAULT_DB = "runs/sharing.db"
+
+
+def _csv(kind):
+    def parse(text: str):
+        return tuple(kind(x.strip()) for x in text.split(",") if x.strip())
+    return parse
+
+
+def register(sub) -> None:
+    s = sub.add_parser(
+        "study", help="the thesis's study of the DQN agents into a run database",
+        description="Every agent type x vision x task, RUNS runs of STEPS steps, into the run "
+                    "database; run it again to resume a killed study at its last chunk.")
+    s.add_argument("--types", default=None, metavar="T,T",
+                   help="agent types (default all five: PS-None,PS-US,PS-PS,PS-PUS,PUS-PS)")
+    s.add_argument("--vision", default=None, metavar="NxH,NxH",
+                   help="vision settings (default all four: 3x1,3x5,9x1,9x5)")
+    s.add_argument("--tasks", default=None, metavar="K,K", help="tasks (default 1,2,3)")
+    s.add_argument("--runs", type=positive_int, default=50, help="runs of each configuration (default 50)")
+    s.add_argument("--steps", type=positive_int, default=50_000,
+                   help="steps of each run, a multiple of 100 (default 50000)")
+    s.add_argument("--seed", type=positive_int, default=1,
+                   help="run i of every configuration has seed SEED + i (default 1)")
+    s.add_argument("--batch-size", type=positive_int, default=8, dest="batch_size",
+                   help="DQN mini-batch B; the thesis gives none (default 8)")
+    s.add_argument("--target-period", type=positive_int, default=100, dest="target_period",
+                   help="steps between target-network copies; the thesis gives none (default 100)")
+    s.add_argument("--heatmap-steps", type=int, default=5000, dest="heatmap_steps",
+                   help="greedy steps of the trained agents for the heatmaps, 0 for none (default 5000)")
+    s.add_argument("--chunk", type=positive_int, default=5000,
+                   help="steps between checkpoints, a multiple of 100 (default 5000)")
+    s.add_argument("--workers", type=positive_int, default=None,
+                   help="worker processes, each pinned to one core (default: one per core)")
+    s.add_argument("--group", type=positive_int, default=None,
+                   help="runs vmapped together in a worker (default: 25 at input size <= 135, else 5)")
+    s.add_argument("--db", default=DEFAULT_DB, help=f"run database (default {DEFAULT_DB})")
+    s.add_argument("--quiet", action="store_true", help="no progress bar")
+    s.set_defaults(func=cmd_study)
+
+    t = sub.add_parser("table", help="the study's last-200-step rewards, tests against PS-None, "
+                                     "and the thesis's findings checked",
+                       description="Mean +- std over runs of every agent's mean reward over the "
+                                   "last 200 steps, Mann-Whitney against PS-None of the same "
+                                   "task and vision (Holm over the four), and the thesis's "
+                                   "four findings, block by block.")
+    t.add_argument("--db", default=DEFAULT_DB, help=f"run database (default {DEFAULT_DB})")
+    t.add_argument("--json", action="store_true", help="print one JSON object")
+    t.set_defaults(func=cmd_table)
+
+    p = sub.add_parser("plot", help="the study's figures: curves, threshold, heatmaps",
+                       description="curves: learning curves (the thesis's Figures 5.1/5.4/5.7); "
+                                   "threshold: best and worst agent of each run (Figure 5.2); "
+                                   "heatmaps: where trained agents go (Figure 5.3).")
+    p.add_argument("kind", choices=["curves", "threshold", "heatmaps"])
+    p.add_argument("--db", default=DEFAULT_DB, help=f"run database (default {DEFAULT_DB})")
+    p.add_argument("--out", required=True, metavar="FIGURE.png", help="the picture to write")
+    p.add_argument("--task", type=int, choices=[1, 2, 3], default=1,
+                   help="threshold: the task (default 1)")
+    p.add_argument("--vision", default="3x1", help="threshold: the vision NxH (default 3x1)")
+    p.add_argument("--type", default="PS-None", dest="agent_type",
+                   help="heatmaps: the agent type (default PS-None, as the thesis)")
+    p.set_defaults(func=cmd_plot)
+
+
+def plan_from_args(args):
+    from .study import StudyPlan, parse_vision
+
+    kwargs = {k: getattr(args, k) for k in ("runs", "steps", "seed", "batch_size",
+                                            "target_period", "heatmap_steps", "chunk")}
+    if args.types:
+        kwargs["types"] = _csv(str)(args.types)
+    if args.vision:
+        kwargs["visions"] = tuple(parse_vision(v) for v in _csv(str)(args.vision))
+    if args.tasks:
+        try:
+            kwargs["tasks"] = _csv(int)(args.tasks)
+        except ValueError:
+            raise ConfigError("--tasks", None, "", f"must be task numbers like 1,2,3, not {args.tasks!r}") from None
+    if args.workers is not None:
+        kwargs["workers"] = args.workers
+    if args.group is not None:
+        kwargs["group"] = args.group
+    return StudyPlan(**kwargs)
+
+
+def cmd_study(args: argparse.Namespace) -> int:
+    from evoforage.problems.sharing.problem import require_jax
+    from evoforage.store.db import RunStore
+
+    from .study import run_study
+
+    plan = plan_from_args(args)  # every flag checked before anything is written
+    require_jax()
+    store = RunStore(args.db)
+    try:
+        summary = run_study(store, plan, quiet=args.quiet)
+    except KeyboardInterrupt:
+        print(f"interrupted: run the same command again to resume from the last chunk "
+              f"recorded in {args.db}", file=sys.stderr)
+        return 130
+    finally:
+        store.close()
+    minutes = summary["seconds"] / 60
+    print(f"sharing study: {summary['runs']} runs in {args.db} ({summary['runs_before']} "
+          f"already done), {minutes:.1f} min on {summary['workers']} workers")
+    for line in summary["failed"]:
+        print(f"  failed: {line}")
+    if summary["failed"]:
+        print("  run the same command again to retry the failed runs from their last chunk")
+        return 1
+    print(f"  table: evoforage sharing table --db {args.db}")
+    return 0
+
+
+def db_path(text: str) -> Path:
+    path = Path(text)
+    if not path.is_file():
+        raise ConfigError("--db", None, "", f"no run database at {text}")
+    return path
+
+
+def cmd_table(args: argparse.Namespace) -> int:
+    from evoforage.progress import print_json
+
+    from .results import findings, load_runs, table
+
+    runs = load_runs(db_path(args.db))
+    out = table(runs)
+    out["findings"] = findings(runs)
+    if args.json:
+        print_json(out)
+        return 0
+    print(f"sharing table: {args.db}, {len(runs)} finished runs; {out['setting']}")
+    print("mean reward a step over the last 200 steps (mean over the 4 agents; mean +- std "
+          "over runs); p: Mann-Whitney against PS-None, * significant after Holm over the "
+          f"block's four comparisons at {out['alpha']}")
+    block = None
+    for row in out["rows"]:
+        if (row["task"], row["vision"]) != block:
+            block = (row["task"], row["vision"])
+            print(f"  task {row['task']}, vision {row['vision']}")
+        p = "" if row["p"] is None else f"p = {row['p']:.3g}{' *' if row['significant'] else ''}"
+        std = "" if row["std"] != row["std"] else f" +- {row['std']:.3f}"
+        print(f"    {row['type']:8s} {row['runs']:4d} runs  {row['mean']:7.3f}{std:10s}  {p}")
+    print("the thesis's findings:")
+    for f in out["findings"]:
+        print(f"  {f['finding']}. {f['text']}")
+        if not f["blocks"]:
+            print("     not checked: the database lacks the configurations it needs")
+        for b in f["blocks"]:
+            print(f"     task {b['task']}, vision {b['vision']}: {b['verdict']}")
+    return 0
+
+
+def cmd_plot(args: argparse.Namespace) -> int:
+    import matplotlib
+
+    matplotlib.use("Agg")  # a file is written: no display needed
+    from .results import load_runs, plot_curves, plot_heatmaps, plot_threshold
+    from .study import AGENT_TYPE_NAMES, parse_vision
+
+    out = Path(args.out)
+    if out.suffix.lower() not in (".png", ".pdf", ".svg"):
+        raise ConfigError("--out", None, "", f"must end in .png, .pdf or .svg, not {args.out!r}")
+    if not out.parent.is_dir():
+        raise ConfigError("--out", None, "", f"directory {str(out.parent)!r} does not exist")
+    n, h = parse_vision(args.vision)
+    if args.agent_type not in AGENT_TYPE_NAMES:
+        raise ConfigError("--type", None, "", f"{args.agent_type!r} is not one of {', '.join(AGENT_TYPE_NAMES)}")
+    runs = load_runs(db_path(args.db))
+    if not runs:
+        raise ConfigError("--db", None, "", f"{args.db} holds no finished DQN study run")
+    if args.kind == "curves":
+        fig = plot_curves(runs)
+    elif args.kind == "threshold":
+        fig = plot_threshold(runs, task=args.task, vision=f"{n}x{h}")
+    else:
+        fig = plot_heatmaps(runs, args.agent_type)
+    fig.savefig(out, dpi=110)
+    print(f"wrote {out}")
+    return 0

@@ -1,0 +1,365 @@
+"""The DQN study's results read back from the run store: the thesis's table (the mean reward
+over the last 200 steps of every type × vision × task), its four findings checked, and its
+figures (learning curves, Figures 5.1/5.4/5.7; best and worst agent, Figure 5.2; heatmaps,
+Figure 5.3). No JAX: a study's database can be read anywhere.
+
+Runs are pooled only within one configuration: the labels (type, task, window, history) and
+every recorded setting (mini-batch, target period, steps, ...) equal; a database holding one
+label set under several settings is refused rather than mixed.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+import sqlite3
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+
+from evoforage.analysis.stats import ALPHA, holm, mann_whitney_p
+from evoforage.errors import StoreError
+
+from .layout import SIZE, wall_grid
+from .study import AGENT_TYPE_NAMES, VISIONS
+
+REFERENCE = "PS-None"
+PRIORITISED = ("PS-PS", "PS-PUS", "PUS-PS")
+TRANSIENT_STEPS = 5000  # the first tenth of a thesis run: where its curves part and rejoin
+
+
+@dataclass
+class LearnerRun:
+    run_id: int
+    type: str
+    task: int
+    window: int
+    history: int
+    seed: int
+    steps: np.ndarray          # [S] steps made at each report
+    moving_average: np.ndarray # [S, A], NaN before the window is full
+    final: np.ndarray          # [A], mean reward over the last 200 steps
+    first_above: np.ndarray    # [A], step of the threshold crossing, -1 never
+    visits: np.ndarray | None  # [8, 8] greedy visit counts of the trained agents
+    setting: str               # every recorded setting beyond the labels
+
+    @property
+    def vision(self) -> str:
+        return f"{self.window}x{self.history}"
+
+    @property
+    def score(self) -> float:
+        """The thesis's metric of a run: the agents' mean reward over the last 200 steps."""
+        return float(np.mean(self.final))
+
+
+def load_runs(db) -> list[LearnerRun]:
+    """Every finished DQN run of the database (unfinished ones are left out)."""
+    path = Path(db)
+    if not path.is_file():
+        raise StoreError(f"no run database at {db}")
+    conn = sqlite3.connect(f"file:{path}?mode=ro", uri=True)
+    try:
+        rows = conn.execute(
+            "SELECT r.run_id, r.labels_json, r.config_json, r.seed, e.generation, e.metrics_json"
+            " FROM runs r JOIN evaluations e USING (run_id)"
+            " WHERE r.problem = 'sharing' AND r.status = 'finished'"
+            " AND json_extract(r.config_json, '$.learner') = 'dqn'"
+            " ORDER BY r.run_id, e.generation").fetchall()
+    except sqlite3.DatabaseError as err:
+        raise StoreError(f"{db}: cannot read the run database ({err})") from None
+    finally:
+        conn.close()
+    chunks: dict[int, list] = {}
+    heads: dict[int, tuple] = {}
+    for run_id, labels, config, seed, _, metrics in rows:
+        try:
+            chunks.setdefault(run_id, []).append(json.loads(metrics))
+            if run_id not in heads:
+                heads[run_id] = (json.loads(labels), json.loads(config), seed)
+        except json.JSONDecodeError:
+            raise StoreError(f"{db}: run {run_id}: a stored row is not valid JSON") from None
+    out = []
+    for run_id, parts in chunks.items():
+        labels, config, seed = heads[run_id]
+        last = parts[-1]
+        try:
+            world = config["run"]["world"]
+            setting = json.dumps({k: v for k, v in config.items()
+                                  if k not in ("execution", "index")}, sort_keys=True)
+            out.append(LearnerRun(
+                run_id=run_id, type=labels["type"], task=int(world["task"]),
+                window=int(world["window"]), history=int(world["history"]), seed=int(seed),
+                steps=np.array([s for p in parts for s in p["step"]]),
+                moving_average=np.array([row for p in parts for row in p["moving_average"]],
+                                        dtype=float),
+                final=np.array(last["final"], dtype=float),
+                first_above=np.array(last["first_above"]),
+                visits=None if last.get("visits") is None else np.array(last["visits"]),
+                setting=setting))
+        except (KeyError, TypeError, ValueError) as err:
+            raise StoreError(f"{db}: run {run_id}: its rows are not a DQN study run ({err})") from None
+    _check_settings(out, db)
+    return out
+
+
+def _check_settings(runs: list[LearnerRun], db) -> None:
+    seen: dict[tuple, str] = {}
+    for r in runs:
+        key = (r.type, r.task, r.window, r.history)
+        if seen.setdefault(key, r.setting) != r.setting:
+            raise StoreError(f"{db}: {r.type} task {r.task} vision {r.vision} was run under two "
+                             f"settings (run {r.run_id} differs); put each setting's study in "
+                             f"its own database")
+
+
+def _setting_text(runs: list[LearnerRun]) -> str:
+    config = json.loads(runs[0].setting)
+    agent = config["run"]["agent"]
+    return (f"{config['steps']:,} steps, B = {agent['batch_size']}, target period "
+            f"{agent['target_period']}, {agent['optimizer']}")
+
+
+def configurations(runs: list[LearnerRun]) -> dict[tuple, list[LearnerRun]]:
+    """(task, vision, type) → its runs, in the thesis's order."""
+    out: dict[tuple, list[LearnerRun]] = {}
+    order = {t: i for i, t in enumerate(AGENT_TYPE_NAMES)}
+    visions = {f"{n}x{h}": i for i, (n, h) in enumerate(VISIONS)}
+    for r in sorted(runs, key=lambda r: (r.task, visions[r.vision], order[r.type], r.seed)):
+        out.setdefault((r.task, r.vision, r.type), []).append(r)
+    return out
+
+
+def _transient(run: LearnerRun) -> float:
+    """The agents' mean moving average over the transient phase (reports up to
+    :data:`TRANSIENT_STEPS`)."""
+    keep = run.steps <= TRANSIENT_STEPS
+    return float(np.nanmean(run.moving_average[keep]))
+
+
+def best_and_worst(first_above) -> tuple[np.ndarray, np.ndarray]:
+    """``(best, worst)`` agent index of every run [R]: the first and the last agent whose moving
+    average exceeded the threshold (an agent that never did counts as last; ties go to the lower
+    index)."""
+    first = np.asarray(first_above)
+    never = np.iinfo(np.int64).max
+    when = np.where(first < 0, never, first.astype(np.int64))
+    return np.argmin(when, axis=-1), np.argmax(when, axis=-1)
+
+
+# --------------------------------------------------------------------------- the table
+def table(runs: list[LearnerRun]) -> dict:
+    """The last-200-step reward of every configuration (mean ± std over runs), its
+    Mann–Whitney p-value against PS-None of the same task and vision, and Holm's verdict over
+    the four comparisons of that task and vision."""
+    if not runs:
+        raise StoreError("the database holds no finished DQN study run (evoforage sharing study)")
+    configs = configurations(runs)
+    rows = []
+    for (task, vision) in sorted({(t, v) for t, v, _ in configs}, key=lambda k: (k[0], _vorder(k[1]))):
+        block = {ty: [r.score for r in configs[(task, vision, ty)]]
+                 for ty in AGENT_TYPE_NAMES if (task, vision, ty) in configs}
+        reference = block.get(REFERENCE)
+        pvalues = ({ty: mann_whitney_p(v, reference) for ty, v in block.items() if ty != REFERENCE}
+                   if reference is not None else {})
+        significant = holm(pvalues)
+        for ty, values in block.items():
+            rows.append({"task": task, "vision": vision, "type": ty, "runs": len(values),
+                         "mean": float(np.mean(values)),
+                         "std": float(np.std(values, ddof=1)) if len(values) > 1 else math.nan,
+                         "p": pvalues.get(ty), "significant": significant.get(ty)})
+    return {"rows": rows, "setting": _setting_text(runs), "alpha": ALPHA}
+
+
+def _vorder(vision: str) -> int:
+    return [f"{n}x{h}" for n, h in VISIONS].index(vision)
+
+
+# --------------------------------------------------------------------------- the findings
+def findings(runs: list[LearnerRun]) -> list[dict]:
+    """The thesis's four findings, each checked in every task × vision block of the study:
+
+    1. prioritised sharing (PS-PS, PS-PUS, PUS-PS) learns faster in the transient phase: its
+       mean moving average over the first 5 000 steps is above PS-None's;
+    2. PS-None ends highest: its last-200-step reward is above every other type's;
+    3. PS-PS is the worst with the large observation spaces (9 × 9): lowest of the five;
+    4. randomly sharing agents (PS-US) end below non-sharing ones (PS-None).
+
+    A block "holds" when the ordering holds and every comparison in it is significant
+    (Mann–Whitney, Holm over the block's comparisons), "holds, not significant" when the
+    ordering holds only, and "does not hold" otherwise.
+    """
+    configs = configurations(runs)
+    blocks = sorted({(t, v) for t, v, _ in configs}, key=lambda k: (k[0], _vorder(k[1])))
+    out = []
+
+    def check(number, text, block_filter, comparisons):
+        verdicts = []
+        for task, vision in blocks:
+            if not block_filter(vision):
+                continue
+            pairs = comparisons(task, vision)
+            if not pairs:
+                continue
+            ordered = all(np.mean(hi) > np.mean(lo) for hi, lo in pairs.values())
+            significant = holm({k: mann_whitney_p(hi, lo) for k, (hi, lo) in pairs.items()})
+            verdict = ("holds" if ordered and all(significant.values()) else
+                       "holds, not significant" if ordered else "does not hold")
+            verdicts.append({"task": task, "vision": vision, "verdict": verdict,
+                             "pairs": {k: [float(np.mean(hi)), float(np.mean(lo))]
+                                       for k, (hi, lo) in pairs.items()}})
+        out.append({"finding": number, "text": text, "blocks": verdicts})
+
+    def scores(task, vision, ty, measure=lambda r: r.score):
+        return [measure(r) for r in configs.get((task, vision, ty), [])]
+
+    def prioritised_faster(task, vision):
+        ref = scores(task, vision, REFERENCE, _transient)
+        return {ty: (scores(task, vision, ty, _transient), ref) for ty in PRIORITISED
+                if ref and scores(task, vision, ty)}
+
+    def none_highest(task, vision):
+        ref = scores(task, vision, REFERENCE)
+        return {ty: (ref, scores(task, vision, ty)) for ty in AGENT_TYPE_NAMES
+                if ty != REFERENCE and ref and scores(task, vision, ty)}
+
+    def ps_ps_worst(task, vision):
+        worst = scores(task, vision, "PS-PS")
+        return {ty: (scores(task, vision, ty), worst) for ty in AGENT_TYPE_NAMES
+                if ty != "PS-PS" and worst and scores(task, vision, ty)}
+
+    def random_below(task, vision):
+        ref, us = scores(task, vision, REFERENCE), scores(task, vision, "PS-US")
+        return {"PS-US": (ref, us)} if ref and us else {}
+
+    every = lambda vision: True  # noqa: E731
+    check(1, "prioritised sharing learns faster in the transient phase (first 5 000 steps)",
+          every, prioritised_faster)
+    check(2, "PS-None ends highest", every, none_highest)
+    check(3, "PS-PS is the worst with the large observation spaces (9 x 9)",
+          lambda vision: vision.startswith("9x"), ps_ps_worst)
+    check(4, "randomly sharing agents (PS-US) end below non-sharing ones (PS-None)",
+          every, random_below)
+    return out
+
+
+# --------------------------------------------------------------------------- the figures
+COLOURS = {"PS-None": "#1f77b4", "PS-US": "#ff7f0e", "PS-PS": "#d62728", "PS-PUS": "#2ca02c",
+           "PUS-PS": "#9467bd"}
+
+
+def _grid(n_rows, n_cols, width=3.6, height=2.8):
+    import matplotlib.pyplot as plt
+
+    fig, axes = plt.subplots(n_rows, n_cols, figsize=(width * n_cols + 0.6, height * n_rows + 1.0),
+                             squeeze=False)
+    return fig, axes
+
+
+def plot_curves(runs: list[LearnerRun]):
+    """The thesis's Figures 5.1, 5.4 and 5.7: a row per task, a panel per vision setting, the
+    agents' moving-average reward over the steps for each type (mean over runs, band: the
+    interquartile range of the runs)."""
+    configs = configurations(runs)
+    tasks = sorted({t for t, _, _ in configs})
+    visions = sorted({v for _, v, _ in configs}, key=_vorder)
+    fig, axes = _grid(len(tasks), len(visions))
+    for i, task in enumerate(tasks):
+        for j, vision in enumerate(visions):
+            ax = axes[i][j]
+            for ty in AGENT_TYPE_NAMES:
+                group = configs.get((task, vision, ty))
+                if not group:
+                    continue
+                steps = group[0].steps
+                curves = np.array([np.mean(r.moving_average, axis=1) for r in group])  # NaN before 200 steps
+                keep = ~np.isnan(curves).any(axis=0)
+                ax.plot(steps[keep], curves[:, keep].mean(axis=0), color=COLOURS[ty], lw=1.2,
+                        label=f"{ty} ({len(group)} runs)")
+                lo, hi = np.percentile(curves[:, keep], [25, 75], axis=0)
+                ax.fill_between(steps[keep], lo, hi, color=COLOURS[ty], alpha=0.12, lw=0)
+            n, h = vision.split("x")
+            ax.set_title(f"task {task}, {n} x {n} x {h}", fontsize=10)
+            ax.set_xlabel("step")
+            ax.set_ylabel("moving-average reward (200 steps)")
+            ax.grid(alpha=0.3)
+            ax.legend(fontsize=7, loc="lower right")
+    fig.suptitle("Learning curves of the DQN agents (mean over runs, band: interquartile range)\n"
+                 + _setting_text(runs), fontsize=11)
+    fig.tight_layout()
+    return fig
+
+
+def plot_threshold(runs: list[LearnerRun], task: int = 1, vision: str = "3x1"):
+    """The thesis's Figure 5.2: for each type, the moving average of every run's best agent
+    (the first to exceed the reward threshold) and worst agent (the last), averaged over runs."""
+    configs = configurations(runs)
+    types = [ty for ty in AGENT_TYPE_NAMES if (task, vision, ty) in configs]
+    if not types:
+        raise StoreError(f"the database holds no finished run of task {task} vision {vision}")
+    fig, axes = _grid(1, len(types), width=3.2)
+    for ax, ty in zip(axes[0], types):
+        group = configs[(task, vision, ty)]
+        best, worst = best_and_worst(np.array([r.first_above for r in group]))
+        steps = group[0].steps
+        for which, picks, style in (("best", best, "-"), ("worst", worst, "--")):
+            curve = np.array([r.moving_average[:, a] for r, a in zip(group, picks)])
+            keep = ~np.isnan(curve).any(axis=0)
+            ax.plot(steps[keep], curve[:, keep].mean(axis=0), style, color=COLOURS[ty],
+                    label=f"{which} agent")
+        ax.axhline(0.1, color="grey", lw=0.8, ls=":", label="threshold 0.1")
+        ax.set_title(f"{ty} ({len(group)} runs)", fontsize=10)
+        ax.set_xlabel("step")
+        ax.set_ylabel("moving-average reward")
+        ax.grid(alpha=0.3)
+        ax.legend(fontsize=7, loc="lower right")
+    n, h = vision.split("x")
+    fig.suptitle(f"Best and worst agent of each run (first and last to exceed 0.1), task {task}, "
+                 f"{n} x {n} x {h}, mean over runs\n{_setting_text(runs)}", fontsize=11)
+    fig.tight_layout()
+    return fig
+
+
+def plot_heatmaps(runs: list[LearnerRun], agent_type: str = REFERENCE):
+    """The thesis's Figure 5.3 (5.6, 5.9): a row per task, a panel per vision setting, how
+    often the trained agents of ``agent_type`` stood on each cell over the greedy steps with
+    learning off, summed over the runs, as a share of all visits; walls hatched grey."""
+    import matplotlib.pyplot as plt
+
+    configs = configurations(runs)
+    keys = [(t, v) for t, v, ty in configs if ty == agent_type
+            and any(r.visits is not None for r in configs[(t, v, ty)])]
+    if not keys:
+        raise StoreError(f"the database holds no heatmap of {agent_type} (a study run with "
+                         f"--heatmap-steps 0 records none)")
+    tasks = sorted({t for t, _ in keys})
+    visions = sorted({v for _, v in keys}, key=_vorder)
+    fig, axes = _grid(len(tasks), len(visions), width=3.0, height=3.0)
+    walls = wall_grid()
+    image = None
+    for i, task in enumerate(tasks):
+        for j, vision in enumerate(visions):
+            ax = axes[i][j]
+            group = [r for r in configs.get((task, vision, agent_type), []) if r.visits is not None]
+            if not group:
+                ax.set_axis_off()
+                continue
+            counts = np.sum([r.visits for r in group], axis=0).astype(float)
+            share = np.ma.masked_array(counts / counts.sum(), mask=walls)
+            image = ax.imshow(share, cmap="viridis", vmin=0)
+            ax.imshow(np.ma.masked_array(np.ones_like(share), mask=~walls), cmap="Greys",
+                      vmin=0, vmax=2.5)
+            ax.set_xticks(range(SIZE))
+            ax.set_yticks(range(SIZE))
+            ax.tick_params(labelsize=7)
+            n, h = vision.split("x")
+            ax.set_title(f"task {task}, {n} x {n} x {h} ({len(group)} runs)", fontsize=9)
+            ax.set_xlabel("x")
+            ax.set_ylabel("y")
+            fig.colorbar(image, ax=ax, fraction=0.046, pad=0.04, label="share of visits")
+    fig.suptitle(f"Where the trained {agent_type} agents go (greedy, learning off; walls grey)\n"
+                 + _setting_text(runs), fontsize=10)
+    fig.tight_layout()
+    plt.close("all") if image is None else None
+    return fig

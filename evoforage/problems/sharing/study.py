@@ -1,0 +1,469 @@
+"""The thesis's study of the DQN agents (``evoforage sharing study``): every agent type × vision
+setting × task, ``runs`` runs of ``steps`` steps each, into the run store, resumable at a chunk
+boundary.
+
+What a run leaves in the store (problem ``sharing``, labels ``learner: dqn`` and the type, task,
+window and history; one "generation" row per chunk of ``chunk`` steps, written with the rest of
+its group's runs in one transaction):
+
+* ``evaluations.metrics_json`` of each chunk: ``step``, the steps made at every report (every
+  ``stride`` = 100 steps), ``moving_average`` [reports][agents] (the 200-step moving average of
+  every agent's reward, null before 200 steps) and ``mean_reward`` [reports][agents];
+  ``individual_fitness`` the agents' mean reward over the last 200 steps at the chunk's end,
+  ``fitness``/``team_fitness`` its mean over the agents;
+* the last chunk adds ``first_above`` (each agent's reward-threshold crossing, −1 if never),
+  ``final`` (the thesis's metric per agent) and ``visits``: the 8 × 8 cell visit counts of the
+  trained agents, learning off and greedy, over ``heatmap_steps`` steps (the thesis's heatmaps,
+  section 4.3: "after the set of 4 agents have been trained for the full duration ... they are
+  then tasked with solving the tasks with the learning part of the algorithm turned off").
+
+The agents' state (networks, Adam's moments, replay memories: about 14 MB a run at 9 × 9 × 5)
+does not fit the store's JSON checkpoints: each group of runs saves it to one ``.npz`` file in
+``<db>.states/``, and the store's checkpoint row of each run names the file, its SHA-256 and the
+run's place in it, so a file that is missing or altered is found before it is used. A finished
+run's file is deleted.
+
+The process layout (measured, see README "Memory sharing"): ``workers`` processes (default: one
+per core), each pinned to one core with XLA single-threaded, each running whole groups of
+``group`` vmapped runs, a group sized by the input size D (:func:`default_group_size`). Groups
+are taken largest cost first so the last ones to finish are short.
+
+Importing this module needs no JAX (the worker sets XLA's flags before JAX loads).
+"""
+
+from __future__ import annotations
+
+import hashlib
+import math
+import os
+import time
+from dataclasses import asdict, dataclass, field
+from pathlib import Path
+
+from evoforage.errors import ConfigError
+from evoforage.store.db import StoreError
+
+AGENT_TYPE_NAMES = ("PS-None", "PS-US", "PS-PS", "PS-PUS", "PUS-PS")
+VISIONS = ((3, 1), (3, 5), (9, 1), (9, 5))
+TASKS = (1, 2, 3)
+STRIDE = 100
+XLA_ONE_THREAD = "--xla_cpu_multi_thread_eigen=false intra_op_parallelism_threads=1"
+
+
+def default_group_size(observation_size: int) -> int:
+    """Runs vmapped together in one worker, by the DQN's input size D (measured on 2 cores with
+    two pinned single-threaded workers, B = 8: at D ≤ 135 groups of 25 run as fast as 50 and
+    faster than 10; at D = 243 and 1215 groups of 5 beat 25 by 15 % and 70 %, Adam's state and
+    the memories of large groups no longer fitting the cache)."""
+    return 25 if observation_size <= 135 else 5
+
+
+@dataclass(frozen=True)
+class StudyPlan:
+    """What to run: the crossing of ``types`` × ``visions`` × ``tasks``, ``runs`` runs each."""
+
+    types: tuple[str, ...] = AGENT_TYPE_NAMES
+    visions: tuple[tuple[int, int], ...] = VISIONS
+    tasks: tuple[int, ...] = TASKS
+    runs: int = 50
+    steps: int = 50_000
+    seed: int = 1
+    batch_size: int = 8
+    target_period: int = 100
+    heatmap_steps: int = 5000
+    chunk: int = 5000
+    workers: int = field(default_factory=lambda: len(os.sched_getaffinity(0)))
+    group: int | None = None
+
+    def __post_init__(self):
+        limits = {"runs": (1, 10_000), "steps": (200, 10_000_000), "batch_size": (1, 50),
+                  "target_period": (1, 10_000_000), "heatmap_steps": (0, 1_000_000),
+                  "chunk": (STRIDE, 10_000_000), "workers": (1, 256)}
+        for name, (low, high) in limits.items():
+            value = getattr(self, name)
+            if not isinstance(value, int) or not low <= value <= high:
+                raise ConfigError(f"--{name.replace('_', '-')}", None, "",
+                                  f"must be an integer in {low}..{high}, not {value!r}")
+        for name in ("steps", "chunk"):
+            if getattr(self, name) % STRIDE:
+                raise ConfigError(f"--{name}", None, "", f"must be a multiple of the curves' "
+                                  f"stride {STRIDE}, not {getattr(self, name)}")
+        if self.group is not None and not (isinstance(self.group, int) and 1 <= self.group <= 1000):
+            raise ConfigError("--group", None, "", f"must be an integer in 1..1000, not {self.group!r}")
+        for t in self.types:
+            if t not in AGENT_TYPE_NAMES:
+                raise ConfigError("--types", None, "", f"{t!r} is not one of {', '.join(AGENT_TYPE_NAMES)}")
+        for v in self.visions:
+            if v not in VISIONS:
+                raise ConfigError("--vision", None, "", f"{v[0]}x{v[1]} is not one of "
+                                  + ", ".join(f"{n}x{h}" for n, h in VISIONS))
+        for t in self.tasks:
+            if t not in TASKS:
+                raise ConfigError("--tasks", None, "", f"{t!r} is not one of 1, 2, 3")
+        for name in ("types", "visions", "tasks"):
+            values = getattr(self, name)
+            if not values or len(set(values)) != len(values):
+                raise ConfigError(f"--{name}", None, "", "needs one or more distinct values")
+
+
+def parse_vision(text: str) -> tuple[int, int]:
+    """``"3x5"`` → (3, 5)."""
+    try:
+        n, h = (int(x) for x in text.lower().split("x"))
+    except ValueError:
+        raise ConfigError("--vision", None, "", f"must be NxH (3x1, 3x5, 9x1 or 9x5), not {text!r}") from None
+    return n, h
+
+
+# --------------------------------------------------------------------------- configurations
+def run_config(plan: StudyPlan, agent_type: str, window: int, history: int, task: int) -> dict:
+    """The recorded configuration of one run of the study (without its index): everything
+    that changes its result. The group size, the workers and the chunk do not (a run gives the
+    same bits alone and inside a batch, chunked or not) and are recorded under ``execution``."""
+    from evoforage.problems.sharing.agents import AgentConfig
+    from evoforage.problems.sharing.training import RunConfig
+    from evoforage.problems.sharing.world import WorldConfig
+
+    config = RunConfig(world=WorldConfig(task=task, window=window, history=history),
+                       agent_type=agent_type,
+                       agent=AgentConfig(batch_size=plan.batch_size, target_period=plan.target_period),
+                       stride=STRIDE)
+    out = asdict(config)
+    out["agent"]["hidden"] = list(out["agent"]["hidden"])
+    return {"learner": "dqn", "run": out, "steps": plan.steps, "heatmap_steps": plan.heatmap_steps}
+
+
+def labels_of(agent_type: str, window: int, history: int, task: int) -> dict:
+    return {"learner": "dqn", "type": agent_type, "task": f"task{task}", "window": f"N{window}",
+            "history": f"H{history}"}
+
+
+def _match_key(config: dict, index: int) -> tuple:
+    from evoforage.store.db import config_fingerprint
+
+    return config_fingerprint({k: v for k, v in config.items()
+                               if k not in ("execution", "index")}), index
+
+
+def _run_config_object(config: dict):
+    from evoforage.problems.sharing.agents import AgentConfig
+    from evoforage.problems.sharing.training import RunConfig
+    from evoforage.problems.sharing.world import WorldConfig
+
+    run = dict(config["run"])
+    agent = dict(run.pop("agent"))
+    agent["hidden"] = tuple(agent["hidden"])
+    return RunConfig(world=WorldConfig(**run.pop("world")), agent=AgentConfig(**agent), **run)
+
+
+@dataclass
+class Group:
+    """Runs of one configuration advanced together (vmapped) in one worker."""
+
+    config: dict
+    run_ids: list[int]
+    seeds: list[int]
+    step: int = 0
+    chunks: int = 0                 # chunks recorded so far
+    state_file: str | None = None   # relative to the states directory
+    state_sha256: str | None = None
+    slots: list[int] = field(default_factory=list)  # each run's place in the state file
+    cost: float = 0.0               # agent-steps left × input size: the scheduling order
+
+    @property
+    def name(self) -> str:
+        return f"group-{self.run_ids[0]}"
+
+
+def _states_dir(db_path: Path) -> Path:
+    return db_path.with_name(db_path.name + ".states")
+
+
+def _sha256(path: Path) -> str:
+    digest = hashlib.sha256()
+    with open(path, "rb") as f:
+        for block in iter(lambda: f.read(1 << 20), b""):
+            digest.update(block)
+    return digest.hexdigest()
+
+
+def plan_groups(store, plan: StudyPlan) -> tuple[list[Group], int]:
+    """The groups still to run (new runs are created in the store here), and how many runs of
+    the plan are already done."""
+    from evoforage.driver import package_versions
+    from evoforage.problems.sharing.world import WorldConfig
+
+    existing: dict[tuple, dict] = {}
+    for run in store.runs():
+        config = run.get("config") or {}
+        if run["problem"] == "sharing" and config.get("learner") == "dqn":
+            existing[_match_key(config, config.get("index"))] = run
+    versions = package_versions()
+    for name in ("jax", "jaxlib", "optax"):
+        versions[name] = _version(name)
+    n_chunks = math.ceil(plan.steps / plan.chunk)
+    groups: list[Group] = []
+    done = 0
+    states = _states_dir(store.path)
+    for window, history in plan.visions:
+        size = WorldConfig(window=window, history=history).observation_size
+        group_size = plan.group or default_group_size(size)
+        for agent_type in plan.types:
+            for task in plan.tasks:
+                config = run_config(plan, agent_type, window, history, task)
+                resumed: dict[str, Group] = {}
+                fresh: list[tuple[int, int]] = []
+                unstarted: list[tuple[int, int]] = []
+                for index in range(plan.runs):
+                    seed = plan.seed + index
+                    run = existing.get(_match_key(config, index))
+                    if run is None:
+                        fresh.append((index, seed))
+                        continue
+                    if run["status"] == "finished":
+                        done += 1
+                        continue
+                    checkpoint = store.checkpoint(run["run_id"])
+                    if checkpoint is None:  # created, killed before its first chunk ended
+                        unstarted.append((run["run_id"], run["seed"]))
+                        continue
+                    _check_checkpoint(checkpoint, run["run_id"], states)
+                    key = checkpoint["file"]
+                    if key not in resumed:
+                        resumed[key] = Group(config, [], [], step=checkpoint["step"],
+                                             chunks=checkpoint["chunks"],
+                                             state_file=key, state_sha256=checkpoint["sha256"],
+                                             cost=(plan.steps - checkpoint["step"]) * size)
+                    resumed[key].run_ids.append(run["run_id"])
+                    resumed[key].seeds.append(run["seed"])
+                    resumed[key].slots.append(checkpoint["slot"])
+                for g in resumed.values():
+                    _check_group_file(g, store)
+                    slots = sorted(g.slots)
+                    if slots != list(range(len(slots))):
+                        raise StoreError(f"{g.state_file}: runs {g.run_ids} hold slots {slots} "
+                                         f"of it, not 0..{len(slots) - 1}; a run of the group "
+                                         f"was removed from the run database")
+                    order = sorted(range(len(g.slots)), key=g.slots.__getitem__)
+                    g.run_ids = [g.run_ids[i] for i in order]
+                    g.seeds = [g.seeds[i] for i in order]
+                groups.extend(resumed.values())
+                for index, seed in fresh:
+                    full = {**config, "index": index,
+                            "execution": {"chunk": plan.chunk, "group": group_size,
+                                          "workers": plan.workers}}
+                    unstarted.append((store.create_run(
+                        problem="sharing", labels=labels_of(agent_type, window, history, task),
+                        config=full, seed=seed, generations=n_chunks, versions=versions,
+                        preset="study"), seed))
+                for start in range(0, len(unstarted), group_size):
+                    members = unstarted[start:start + group_size]
+                    groups.append(Group(config, [r for r, _ in members], [s for _, s in members],
+                                        cost=plan.steps * size * len(members)))
+    groups.sort(key=lambda g: -g.cost)
+    return groups, done
+
+
+def _version(name: str) -> str | None:
+    from importlib.metadata import PackageNotFoundError, version
+
+    try:
+        return version(name)
+    except PackageNotFoundError:
+        return None
+
+
+def _check_checkpoint(checkpoint: dict, run_id: int, states: Path) -> None:
+    keys = {"file": str, "sha256": str, "step": int, "chunks": int, "slot": int}
+    for key, kind in keys.items():
+        if not isinstance(checkpoint.get(key), kind):
+            raise StoreError(f"run {run_id}: table checkpoints: {key!r} is missing or not a {kind.__name__}")
+    if not (states / checkpoint["file"]).is_file():
+        raise StoreError(f"run {run_id}: its agents' state {states / checkpoint['file']} is missing "
+                         f"(delete the run's rows or restore the file)")
+
+
+def _check_group_file(group: Group, store) -> None:
+    path = _states_dir(store.path) / group.state_file
+    if _sha256(path) != group.state_sha256:
+        raise StoreError(f"{path}: does not match the SHA-256 the run database recorded for it "
+                         f"(runs {group.run_ids[0]}..{group.run_ids[-1]}); it was altered or "
+                         f"replaced")
+
+
+# --------------------------------------------------------------------------- the worker side
+_TRAINERS: dict = {}
+_STATES: dict = {}  # group name → (step, state): a worker keeps the group it just advanced
+
+
+def start_worker(cores, parent_pid: int) -> None:
+    """Process-pool initializer: XLA single-threaded, this process pinned to one core taken
+    from ``cores`` (a queue), and the worker exits when the study's process dies."""
+    from evoforage.engine.evaluators import _watch_parent
+
+    os.environ["XLA_FLAGS"] = (os.environ.get("XLA_FLAGS", "") + " " + XLA_ONE_THREAD).strip()
+    core = cores.get()
+    if core is not None:
+        try:
+            os.sched_setaffinity(0, {core})
+        except OSError:
+            pass
+    _watch_parent(parent_pid)
+
+
+def advance(task: dict) -> dict:
+    """One chunk of one group: load (or create) its runs' state, step it, save it; on the last
+    chunk, also the final measures and the greedy visit counts. Returns the chunk's reports."""
+    import jax
+    import numpy as np
+
+    from evoforage.problems.sharing.training import (
+        Trainer, final_performance, to_numpy,
+    )
+
+    started = time.perf_counter()
+    config = _run_config_object(task["config"])
+    trainer = _TRAINERS.get(config)
+    if trainer is None:
+        trainer = _TRAINERS[config] = Trainer(config)
+    states = Path(task["states"])
+    cached = _STATES.pop(task["name"], None)
+    if task["step"] == 0:
+        state = trainer.init(task["seeds"])
+    elif cached is not None and cached[0] == task["step"]:
+        state = cached[1]
+    else:
+        with np.load(states / task["file"]) as saved:
+            state = trainer.from_numpy({k: saved[k] for k in saved.files})
+    state, out = trainer.run_chunk(state, task["n_steps"])
+    jax.block_until_ready(state)
+    step = task["step"] + task["n_steps"]
+    result = {"step": step, "reports": np.asarray(out.step).tolist(),
+              "moving_average": np.asarray(out.moving_average),
+              "mean_reward": np.asarray(out.mean_reward),
+              "final": final_performance(state)}
+    if step >= task["total_steps"]:
+        result["first_above"] = np.asarray(state.first_above)
+        result["visits"] = (np.asarray(trainer.visits(state, task["heatmap_steps"]))
+                            if task["heatmap_steps"] else None)
+        result["file"] = None
+    else:
+        name = f"{task['name']}-{step}.npz"
+        states.mkdir(parents=True, exist_ok=True)
+        partial = states / f".{name}.part"
+        with open(partial, "wb") as f:
+            np.savez(f, **to_numpy(state))
+        os.replace(partial, states / name)
+        result["file"], result["sha256"] = name, _sha256(states / name)
+        _STATES[task["name"]] = (step, state)
+    result["seconds"] = time.perf_counter() - started
+    return result
+
+
+# --------------------------------------------------------------------------- the study side
+def _nan_to_none(rows) -> list:
+    return [[None if math.isnan(x) else round(float(x), 6) for x in row] for row in rows]
+
+
+def _record_chunk(store, group: Group, result: dict) -> None:
+    """Every run's rows of one chunk of a group, in one transaction."""
+    from evoforage.engine.records import EvaluationRecord, GenerationStats
+
+    last = result["file"] is None
+    records = []
+    for slot, (run_id, seed) in enumerate(zip(group.run_ids, group.seeds)):
+        final = [float(x) for x in result["final"][slot]]
+        team = sum(final) / len(final)
+        metrics = {"step": result["reports"][slot],
+                   "moving_average": _nan_to_none(result["moving_average"][slot]),
+                   "mean_reward": _nan_to_none(result["mean_reward"][slot])}
+        if last:
+            metrics["first_above"] = [int(x) for x in result["first_above"][slot]]
+            metrics["final"] = final
+            if result["visits"] is not None:
+                metrics["visits"] = result["visits"][slot].tolist()
+        stats = GenerationStats(best_individual_fitness=max(final),
+                                mean_individual_fitness=team,
+                                median_individual_fitness=sorted(final)[len(final) // 2],
+                                best_team_fitness=team, mean_team_fitness=team,
+                                mean_size=None, max_size=None, mean_height=None,
+                                evaluations=1, failed_evaluations=0, retried_evaluations=0)
+        evaluation = EvaluationRecord(index=0, seed=seed, members=list(range(len(final))),
+                                      fitness=team, team_fitness=team, individual_fitness=final,
+                                      metrics=metrics)
+        checkpoint = ({} if last else {"file": result["file"], "sha256": result["sha256"],
+                                       "step": result["step"], "chunks": group.chunks + 1,
+                                       "slot": slot})
+        records.append((run_id, group.chunks, stats, evaluation, checkpoint))
+    store.write_learner_chunks(records, wall_seconds=result["seconds"] / len(group.run_ids),
+                               finished=last)
+
+
+def run_study(store, plan: StudyPlan, quiet: bool = False) -> dict:
+    """Run (or resume) the plan into ``store``; returns a summary."""
+    import multiprocessing as mp
+    from concurrent.futures import FIRST_COMPLETED, ProcessPoolExecutor, wait
+
+    from rich.console import Console
+    from rich.progress import (BarColumn, MofNCompleteColumn, Progress, TextColumn,
+                               TimeElapsedColumn, TimeRemainingColumn)
+
+    groups, done_before = plan_groups(store, plan)
+    total_runs = done_before + sum(len(g.run_ids) for g in groups)
+    total_steps = plan.steps * total_runs
+    steps_done = plan.steps * done_before + sum(g.step * len(g.run_ids) for g in groups)
+    states = _states_dir(store.path)
+    context = mp.get_context("spawn")
+    cores = context.Queue()
+    affinity = sorted(os.sched_getaffinity(0))
+    for i in range(plan.workers):
+        cores.put(affinity[i % len(affinity)] if plan.workers <= len(affinity) else None)
+    started = time.perf_counter()
+    failed: list[str] = []
+    columns = [TextColumn("[bold]{task.description}"), BarColumn(), MofNCompleteColumn(),
+               TimeElapsedColumn(), TimeRemainingColumn()]
+    with Progress(*columns, console=Console(stderr=True), disable=quiet) as progress, \
+            ProcessPoolExecutor(plan.workers, mp_context=context, initializer=start_worker,
+                                initargs=(cores, os.getpid())) as pool:
+        runs_bar = progress.add_task("runs done", total=total_runs, completed=done_before)
+        steps_bar = progress.add_task("run-steps", total=total_steps, completed=steps_done)
+
+        def submit(group: Group):
+            n_steps = min(plan.chunk, plan.steps - group.step)
+            task = {"config": group.config, "seeds": group.seeds, "name": group.name,
+                    "step": group.step, "n_steps": n_steps, "total_steps": plan.steps,
+                    "file": group.state_file, "states": str(states),
+                    "heatmap_steps": plan.heatmap_steps}
+            return pool.submit(advance, task)
+
+        queue = list(groups)
+        running = {}
+        while queue or running:
+            while queue and len(running) < plan.workers:
+                group = queue.pop(0)
+                running[submit(group)] = group
+            finished, _ = wait(running, return_when=FIRST_COMPLETED)
+            for future in finished:
+                group = running.pop(future)
+                try:
+                    result = future.result()
+                except Exception as err:  # a failed chunk is recorded and the others go on
+                    message = f"chunk at step {group.step} failed: {type(err).__name__}: {err}"
+                    for run_id in group.run_ids:
+                        store.set_status(run_id, "failed", error=message)
+                    failed.append(f"runs {group.run_ids[0]}..{group.run_ids[-1]}: {message}")
+                    continue
+                _record_chunk(store, group, result)
+                group.chunks += 1
+                progress.advance(steps_bar, (result["step"] - group.step) * len(group.run_ids))
+                old = group.state_file
+                group.step, group.state_file = result["step"], result["file"]
+                group.state_sha256 = result.get("sha256")
+                if old and old != group.state_file:
+                    (states / old).unlink(missing_ok=True)
+                if group.state_file is None:
+                    progress.advance(runs_bar, len(group.run_ids))
+                else:
+                    running[submit(group)] = group
+    return {"runs": total_runs, "runs_before": done_before, "failed": failed,
+            "seconds": time.perf_counter() - started, "workers": plan.workers}

@@ -1,0 +1,161 @@
+"""``evoforage sharing study``: the CI smoke study (2 runs x 2 000 steps, one configuration),
+what it records, a kill and resume equal to an uninterrupted study (with another group size),
+and bad input as one line and exit 2."""
+
+from __future__ import annotations
+
+import json
+import os
+import signal
+import sqlite3
+import subprocess
+import sys
+import time
+
+import numpy as np
+import pytest
+
+pytest.importorskip("jax")
+
+from evoforage.cli import main  # noqa: E402
+
+SMOKE = ["sharing", "study", "--types", "PS-PS", "--vision", "3x1", "--tasks", "2",
+         "--runs", "2", "--steps", "2000", "--chunk", "1000", "--heatmap-steps", "300", "--quiet"]
+
+
+def chunks(db) -> dict:
+    """(run index, chunk) → the chunk's evaluation row."""
+    conn = sqlite3.connect(db)
+    rows = conn.execute("SELECT r.config_json, e.generation, e.fitness, e.individual_fitness,"
+                        " e.metrics_json FROM evaluations e JOIN runs r USING (run_id)").fetchall()
+    return {(json.loads(c)["index"], g): (f, json.loads(i), json.loads(m)) for c, g, f, i, m in rows}
+
+
+@pytest.fixture(scope="module")
+def smoke(tmp_path_factory):
+    db = tmp_path_factory.mktemp("smoke") / "smoke.db"
+    assert main([*SMOKE, "--db", str(db), "--workers", "1", "--group", "1"]) == 0
+    return db
+
+
+def test_the_smoke_study_records_every_run_to_its_end(smoke):
+    conn = sqlite3.connect(smoke)
+    runs = conn.execute("SELECT status, generations_done, labels_json, seed, versions_json"
+                        " FROM runs ORDER BY run_id").fetchall()
+    assert [(s, g, seed) for s, g, _, seed, _ in runs] == [("finished", 2, 1), ("finished", 2, 2)]
+    assert json.loads(runs[0][2]) == {"learner": "dqn", "type": "PS-PS", "task": "task2",
+                                      "window": "N3", "history": "H1"}
+    assert json.loads(runs[0][4])["jax"]
+    assert not list((smoke.parent / "smoke.db.states").iterdir())  # finished runs keep no state
+    rows = chunks(smoke)
+    for index in (0, 1):
+        first, last = rows[(index, 0)][2], rows[(index, 1)][2]
+        steps = first["step"] + last["step"]
+        assert steps == list(range(100, 2001, 100))
+        average = np.array(first["moving_average"] + last["moving_average"], dtype=float)
+        assert np.isnan(average[0]).all() and not np.isnan(average[1:]).any()  # 200-step window
+        rewards = np.array(first["mean_reward"] + last["mean_reward"])
+        # the moving average over 200 steps is the mean of the last two strides' means
+        np.testing.assert_allclose(average[1:], (rewards[1:] + rewards[:-1]) / 2, atol=1e-5)
+        np.testing.assert_allclose(last["final"], average[-1], atol=1e-5)
+        assert rows[(index, 1)][1] == pytest.approx(last["final"])
+        assert rows[(index, 1)][0] == pytest.approx(np.mean(last["final"]))
+        visits = np.array(last["visits"])
+        assert visits.shape == (8, 8) and visits.sum() == 300 * 4
+        for agent, first_above in enumerate(last["first_above"]):
+            over = np.flatnonzero(average[:, agent] > 0.1)
+            if first_above < 0:
+                assert not len(over)
+            elif len(over):  # it may cross between reports and fall back
+                assert 200 <= first_above <= steps[over[0]]
+            else:
+                assert 200 <= first_above
+
+
+def _children(pid: int) -> list[int]:
+    out = []
+    for task in os.listdir(f"/proc/{pid}/task"):
+        with open(f"/proc/{pid}/task/{task}/children") as f:
+            out += [int(x) for x in f.read().split()]
+    return out
+
+
+def _alive(pid: int) -> bool:
+    try:
+        with open(f"/proc/{pid}/stat") as f:
+            return f.read().split(") ")[1][0] != "Z"
+    except FileNotFoundError:
+        return False
+
+
+def test_a_killed_study_resumes_to_the_uninterrupted_result_and_its_workers_die(smoke, tmp_path):
+    db = tmp_path / "killed.db"
+    proc = subprocess.Popen([sys.executable, "-m", "evoforage.cli", *SMOKE, "--db", str(db)],
+                            stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+    deadline, done = time.time() + 240, 0
+    while time.time() < deadline and proc.poll() is None and done < 2:
+        if db.exists():
+            try:
+                done = sqlite3.connect(db).execute("SELECT COUNT(*) FROM checkpoints"
+                                                   " WHERE state != '{}'").fetchone()[0]
+            except sqlite3.OperationalError:
+                done = 0
+        time.sleep(0.05)
+    assert done == 2, "the study did not record its first chunk in time"
+    workers = _children(proc.pid)
+    assert workers
+    os.kill(proc.pid, signal.SIGKILL)
+    proc.wait()
+    deadline = time.time() + 10
+    while time.time() < deadline and any(map(_alive, workers)):
+        time.sleep(0.1)
+    assert not any(map(_alive, workers)), "workers outlived the killed study"
+    assert [s for (s,) in sqlite3.connect(db).execute("SELECT status FROM runs")] == ["running"] * 2
+
+    assert main([*SMOKE, "--db", str(db)]) == 0
+    # the uninterrupted study ran its runs one at a time in one worker; this one both runs in
+    # one vmapped group of two workers' pool, stopped and resumed: the same bits
+    assert chunks(db) == chunks(smoke)
+    assert main([*SMOKE, "--db", str(db)]) == 0  # all done: nothing more is written
+    assert len(chunks(db)) == 4
+
+
+def test_an_altered_state_file_is_refused_before_it_is_used(tmp_path, capsys):
+    db = tmp_path / "s.db"
+    args = [*SMOKE[:-1], "--db", str(db), "--workers", "1"]
+    proc = subprocess.Popen([sys.executable, "-m", "evoforage.cli", *args],
+                            stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+    deadline = time.time() + 240
+    states = tmp_path / "s.db.states"
+    while time.time() < deadline and proc.poll() is None:
+        if states.exists() and any(p.suffix == ".npz" for p in states.iterdir()):
+            break
+        time.sleep(0.05)
+    proc.kill()
+    proc.wait()
+    (state,) = [p for p in states.iterdir() if p.suffix == ".npz"]
+    state.write_bytes(state.read_bytes()[:-10] + b"0123456789")
+    assert main(args) == 2
+    err = capsys.readouterr().err.strip()
+    assert err.count("\n") == 0 and "does not match the SHA-256" in err
+    state.unlink()
+    assert main(args) == 2
+    err = capsys.readouterr().err.strip()
+    assert err.count("\n") == 0 and "is missing" in err
+
+
+@pytest.mark.parametrize("flags, message", [
+    (["--vision", "4x1"], "--vision: 4x1 is not one of 3x1, 3x5, 9x1, 9x5"),
+    (["--vision", "big"], "--vision: must be NxH"),
+    (["--types", "PS-XX"], "--types: 'PS-XX' is not one of"),
+    (["--tasks", "4"], "--tasks: 4 is not one of 1, 2, 3"),
+    (["--tasks", "1,1"], "--tasks: needs one or more distinct values"),
+    (["--steps", "250"], "--steps: must be a multiple of the curves' stride 100"),
+    (["--batch-size", "51"], "--batch-size: must be an integer in 1..50"),
+])
+def test_bad_study_flags_are_one_line_and_exit_2(flags, message, tmp_path, capsys):
+    db = tmp_path / "bad.db"
+    assert main(["sharing", "study", *flags, "--db", str(db)]) == 2
+    err = capsys.readouterr().err.strip()
+    assert message in err and err.count("\n") == 0 and "Traceback" not in err
+    assert not db.exists()  # nothing written
