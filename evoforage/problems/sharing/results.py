@@ -43,6 +43,7 @@ class LearnerRun:
     first_above: np.ndarray    # [A], step of the threshold crossing, -1 never
     visits: np.ndarray | None  # [8, 8] greedy visit counts of the trained agents
     setting: str               # every recorded setting beyond the labels
+    wall_seconds: float        # its share of its group's worker time (one core)
 
     @property
     def vision(self) -> str:
@@ -62,7 +63,8 @@ def load_runs(db) -> list[LearnerRun]:
     conn = sqlite3.connect(f"file:{path}?mode=ro", uri=True)
     try:
         rows = conn.execute(
-            "SELECT r.run_id, r.labels_json, r.config_json, r.seed, e.generation, e.metrics_json"
+            "SELECT r.run_id, r.labels_json, r.config_json, r.seed, r.wall_seconds, e.generation,"
+            " e.metrics_json"
             " FROM runs r JOIN evaluations e USING (run_id)"
             " WHERE r.problem = 'sharing' AND r.status = 'finished'"
             " AND json_extract(r.config_json, '$.learner') = 'dqn'"
@@ -73,16 +75,16 @@ def load_runs(db) -> list[LearnerRun]:
         conn.close()
     chunks: dict[int, list] = {}
     heads: dict[int, tuple] = {}
-    for run_id, labels, config, seed, _, metrics in rows:
+    for run_id, labels, config, seed, wall, _, metrics in rows:
         try:
             chunks.setdefault(run_id, []).append(json.loads(metrics))
             if run_id not in heads:
-                heads[run_id] = (json.loads(labels), json.loads(config), seed)
+                heads[run_id] = (json.loads(labels), json.loads(config), seed, wall)
         except json.JSONDecodeError:
             raise StoreError(f"{db}: run {run_id}: a stored row is not valid JSON") from None
     out = []
     for run_id, parts in chunks.items():
-        labels, config, seed = heads[run_id]
+        labels, config, seed, wall = heads[run_id]
         last = parts[-1]
         try:
             world = config["run"]["world"]
@@ -97,7 +99,7 @@ def load_runs(db) -> list[LearnerRun]:
                 final=np.array(last["final"], dtype=float),
                 first_above=np.array(last["first_above"]),
                 visits=None if last.get("visits") is None else np.array(last["visits"]),
-                setting=setting))
+                setting=setting, wall_seconds=float(wall)))
         except (KeyError, TypeError, ValueError) as err:
             raise StoreError(f"{db}: run {run_id}: its rows are not a DQN study run ({err})") from None
     _check_settings(out, db)
