@@ -201,13 +201,18 @@ def test_study_projection_is_the_study_s_agent_steps_over_the_rate():
 
 def test_bench_learners_times_each_vision_and_projects_the_study(with_sharing, capsys):
     assert run_cli(["bench", "--problem", "sharing", "--learners", "--vision", "3x1",
-                    "--runs", "2", "--steps", "100", "--json"]) == 0
+                    "--groups", "1", "--steps", "100", "--json"]) == 0
     out = json.loads(capsys.readouterr().out)
     (row,) = out["visions"]
     assert (row["window"], row["history"]) == (3, 1) and row["agent_steps_per_s"] > 0
+    layouts = {(r["processes"], r["group"]): r["agent_steps_per_s"] for r in row["layouts"]}
+    workers = len(os.sched_getaffinity(0))
+    assert set(layouts) == {(1, 1), (workers, 1)}
+    assert row["agent_steps_per_s"] == max(layouts.values())  # the fastest is chosen
+    assert row["chosen"] in [r["layout"] for r in row["layouts"]]
     assert row["study_hours"] == pytest.approx(1.5e8 / row["agent_steps_per_s"] / 3600)
-    assert out["study_hours"] == row["study_hours"]
-    assert out["layout"] == "one process, 2 runs vmapped" and out["batch_size"] == 32
+    assert out["study_hours"] == row["study_hours"] == out["n3_half_hours"]
+    assert out["batch_size"] == 8
     assert run_cli(["bench", "--problem", "sharing", "--learners", "--vision", "4x1"]) == 2
     assert run_cli(["bench", "--problem", "sharing", "--learners", "--steps", "150"]) == 2
     assert "multiple of the curves' stride 100" in capsys.readouterr().err

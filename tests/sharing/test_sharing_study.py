@@ -73,10 +73,17 @@ def test_the_smoke_study_records_every_run_to_its_end(smoke):
 
 
 def _children(pid: int) -> list[int]:
+    """The study's worker processes (not multiprocessing's resource tracker)."""
     out = []
     for task in os.listdir(f"/proc/{pid}/task"):
         with open(f"/proc/{pid}/task/{task}/children") as f:
-            out += [int(x) for x in f.read().split()]
+            for child in map(int, f.read().split()):
+                try:
+                    with open(f"/proc/{child}/cmdline", "rb") as c:
+                        if b"spawn_main" in c.read():
+                            out.append(child)
+                except FileNotFoundError:
+                    pass
     return out
 
 
@@ -159,3 +166,68 @@ def test_bad_study_flags_are_one_line_and_exit_2(flags, message, tmp_path, capsy
     err = capsys.readouterr().err.strip()
     assert message in err and err.count("\n") == 0 and "Traceback" not in err
     assert not db.exists()  # nothing written
+
+
+def test_the_table_and_the_figures_of_the_smoke_study(smoke, tmp_path, capsys):
+    import matplotlib
+
+    matplotlib.use("Agg")
+    from matplotlib.image import imread
+
+    from evoforage.problems.sharing.results import (
+        load_runs, plot_curves, plot_heatmaps, plot_threshold,
+    )
+
+    assert main(["sharing", "table", "--db", str(smoke), "--json"]) == 0
+    out = json.loads(capsys.readouterr().out)
+    (row,) = out["rows"]
+    finals = [chunks(smoke)[(i, 1)][0] for i in (0, 1)]
+    assert row["type"] == "PS-PS" and row["runs"] == 2
+    assert row["mean"] == pytest.approx(np.mean(finals)) and row["p"] is None
+    assert out["setting"] == "2,000 steps, B = 8, target period 100, adam"
+
+    runs = load_runs(smoke)
+    curves = plot_curves(runs)
+    (ax,) = curves.axes
+    (line,) = ax.get_lines()
+    assert ax.get_title() == "task 2, 3 x 3 x 1" and len(line.get_xdata()) == 19
+    threshold = plot_threshold(runs, task=2, vision="3x1")
+    assert [len(a.get_lines()) for a in threshold.axes] == [3]  # best, worst, the threshold
+    heatmaps = plot_heatmaps(runs, "PS-PS")
+    image = heatmaps.axes[0].get_images()[0].get_array()
+    assert image.shape == (8, 8) and image.sum() == pytest.approx(1.0)
+    assert image.mask.sum() == 13  # the walls
+
+    for kind, extra in (("curves", []), ("threshold", ["--task", "2"]),
+                        ("heatmaps", ["--type", "PS-PS"])):
+        png = tmp_path / f"{kind}.png"
+        assert main(["sharing", "plot", kind, "--db", str(smoke), "--out", str(png), *extra]) == 0
+        pixels = imread(png)
+        assert pixels.shape[0] > 300 and pixels.shape[1] > 300 and pixels.std() > 0.05
+    assert main(["sharing", "plot", "threshold", "--db", str(smoke), "--out",
+                 str(tmp_path / "t.png")]) == 2  # task 1 is not in the smoke study
+    assert "no finished run of task 1" in capsys.readouterr().err
+    assert main(["sharing", "plot", "curves", "--db", str(tmp_path / "none.db"), "--out",
+                 str(tmp_path / "c.png")]) == 2
+
+
+def test_a_worker_killed_mid_chunk_is_recorded_and_the_study_resumes(smoke, tmp_path):
+    db = tmp_path / "worker.db"
+    proc = subprocess.Popen([sys.executable, "-m", "evoforage.cli", *SMOKE, "--db", str(db),
+                             "--workers", "1"], stdout=subprocess.PIPE, stderr=subprocess.PIPE,
+                            text=True)
+    deadline, workers = time.time() + 120, []
+    while time.time() < deadline and not workers:
+        workers = _children(proc.pid)
+        time.sleep(0.05)
+    assert workers
+    time.sleep(8)  # into its first chunk (importing JAX and compiling take longer than this)
+    for pid in workers:
+        os.kill(pid, signal.SIGKILL)
+    out, _ = proc.communicate(timeout=120)
+    assert proc.returncode == 1 and "failed: runs 1..2: chunk at step 0 failed" in out
+    conn = sqlite3.connect(db)
+    assert [(s, "BrokenProcessPool" in e) for s, e in conn.execute(
+        "SELECT status, error FROM runs")] == [("failed", True)] * 2
+    assert main([*SMOKE, "--db", str(db)]) == 0
+    assert chunks(db) == chunks(smoke)

@@ -30,13 +30,17 @@ come back together and are stored together):
    sampling; one gradient step on the mean squared double-DQN TD error; the drawn entries get
    p = |δ| + ε; every ``target_period`` steps the target network becomes a copy of the online one.
 
-The thesis gives no mini-batch size and no target period. The defaults are B = 32, the
-mini-batch of the two papers it builds on (Mnih et al., "Human-level control through deep
-reinforcement learning", 2015; Schaul et al., "Prioritized Experience Replay", 2016), and C = 100
-steps: its replay memory is tiny (50 entries, two new ones a step for a messaging agent, so it
-turns over every 25 steps) and ε reaches its floor after 200 steps, so the Atari periods
-(10 000 steps) would freeze the target for a fifth of a 50 000-step run; 100 steps keeps the
-target a few memory turnovers behind the online network and refreshes it 500 times a run.
+The thesis gives no mini-batch size and no target period. The defaults are B = 8 and C = 100
+steps. B sets the study's budget (agent-steps per second fall with B: on 2 cores B = 32 costs
+about twice B = 8, which would put the thesis's study past a night), and the replay memory is
+tiny: 50 entries, two new ones a step for a messaging agent, so it turns over every 25 steps; a
+mini-batch of 8 draws a sixth of it per step, where the 32 of the Atari papers the thesis builds
+on (Mnih et al., "Human-level control through deep reinforcement learning", 2015; Schaul et al.,
+"Prioritized Experience Replay", 2016, whose memories hold 10^6 transitions) would draw most of
+it every step. C = 100: ε reaches its floor after 200 steps, and the Atari period (10 000 steps)
+would freeze the target for a fifth of a 50 000-step run; 100 steps keeps the target a few
+memory turnovers behind the online network and refreshes it 500 times a run. Both are options
+(``batch_size``, ``target_period``; ``evoforage sharing study --batch-size --target-period``).
 """
 
 from __future__ import annotations
@@ -91,7 +95,7 @@ class AgentConfig:
     epsilon_end: float = 0.05
     epsilon_steps: int = 200
     prioritisation_steps: int = 10_000
-    batch_size: int = 32
+    batch_size: int = 8
     target_period: int = 100
     insert_priority: str = "max"
 

@@ -46,7 +46,7 @@ def register(sub) -> None:
     s.add_argument("--workers", type=positive_int, default=None,
                    help="worker processes, each pinned to one core (default: one per core)")
     s.add_argument("--group", type=positive_int, default=None,
-                   help="runs vmapped together in a worker (default: 25 at input size <= 135, else 5)")
+                   help="runs vmapped together in a worker (default: 50 at input size <= 135, else 5)")
     s.add_argument("--db", default=DEFAULT_DB, help=f"run database (default {DEFAULT_DB})")
     s.add_argument("--quiet", action="store_true", help="no progress bar")
     s.set_defaults(func=cmd_study)

@@ -84,11 +84,14 @@ class SharingPlugin(ProblemPlugin):
         parser.add_argument("--vision", action="append", choices=["3x1", "3x5", "9x1", "9x5"],
                             help="with --learners: N x H settings to time (repeatable; default "
                                  "all four)")
-        parser.add_argument("--runs", type=positive_int, default=10,
-                            help="with --learners: runs vmapped in one process (default 10)")
-        parser.add_argument("--steps", type=positive_int, default=200,
+        parser.add_argument("--groups", type=positive_int, nargs="+", default=[5, 25],
+                            help="with --learners: group sizes (runs vmapped in a process) to "
+                                 "time (default 5 25)")
+        parser.add_argument("--batch-size", type=positive_int, default=8, dest="batch_size",
+                            help="with --learners: the DQN mini-batch (default 8, the study's)")
+        parser.add_argument("--steps", type=positive_int, default=500,
                             help="with --learners: steps per timed chunk, a multiple of 100 "
-                                 "(default 200)")
+                                 "(default 500)")
         parser.add_argument("--json", action="store_true", help="print one JSON object")
         parser.set_defaults(func=cmd_bench)
         return True
@@ -134,6 +137,7 @@ def cmd_bench(args) -> int:
 def _bench_learners(args) -> int:
     import json
 
+    from evoforage.problems.sharing.agents import AgentConfig
     from evoforage.problems.sharing.training import THESIS_VISIONS, RunConfig, learner_bench
 
     stride = RunConfig().stride
@@ -142,15 +146,21 @@ def _bench_learners(args) -> int:
                           f"stride {stride}, not {args.steps}")
     visions = ([tuple(int(x) for x in v.split("x")) for v in args.vision] if args.vision
                else THESIS_VISIONS)
-    out = learner_bench(visions, n_runs=args.runs, n_steps=args.steps)
+    groups = tuple(sorted(set(args.groups)))
+    out = learner_bench(visions, groups=groups, n_steps=args.steps,
+                        agent=AgentConfig(batch_size=args.batch_size))
     if args.json:
         print(json.dumps(out, indent=2))
         return 0
     print(f"evoforage bench --problem sharing --learners: DQN agents, task 1, PS-PS, learning "
-          f"included, B = {out['batch_size']}, {out['layout']}")
+          f"included, B = {out['batch_size']}, {out['n_steps']} steps a timing")
     for row in out["visions"]:
-        print(f"  N {row['window']} H {row['history']}: {row['agent_steps_per_s']:10,.0f} "
-              f"agent-steps/s; its 15 configurations x 50 runs x 50 000 steps: "
-              f"{row['study_hours']:6.1f} h")
-    print(f"  the whole study (the settings above): {out['study_hours']:.1f} h")
+        print(f"  N {row['window']} H {row['history']}:")
+        for layout in row["layouts"]:
+            mark = "  <- chosen" if layout["layout"] == row["chosen"] else ""
+            print(f"    {layout['layout']:52s} {layout['agent_steps_per_s']:10,.0f} agent-steps/s{mark}")
+        print(f"    its 15 configurations x 50 runs x 50 000 steps: {row['study_hours']:.2f} h "
+              f"(sharing study groups {row['study_default_group']} runs here)")
+    print(f"  the whole study (the settings above): {out['study_hours']:.1f} h; "
+          f"the N = 3 half: {out['n3_half_hours']:.2f} h")
     return 0

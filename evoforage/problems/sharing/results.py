@@ -21,11 +21,12 @@ import numpy as np
 from evoforage.analysis.stats import ALPHA, holm, mann_whitney_p
 from evoforage.errors import StoreError
 
-from .layout import SIZE, wall_grid
+from .layout import SIZE, TASK1_GOAL, TASK2_GOALS, wall_grid
 from .study import AGENT_TYPE_NAMES, VISIONS
 
 REFERENCE = "PS-None"
 PRIORITISED = ("PS-PS", "PS-PUS", "PUS-PS")
+GOALS = {1: (TASK1_GOAL,), 2: TASK2_GOALS}  # task 3's goal is anywhere
 TRANSIENT_STEPS = 5000  # the first tenth of a thesis run: where its curves part and rejoin
 
 
@@ -254,9 +255,17 @@ COLOURS = {"PS-None": "#1f77b4", "PS-US": "#ff7f0e", "PS-PS": "#d62728", "PS-PUS
 def _grid(n_rows, n_cols, width=3.6, height=2.8):
     import matplotlib.pyplot as plt
 
-    fig, axes = plt.subplots(n_rows, n_cols, figsize=(width * n_cols + 0.6, height * n_rows + 1.0),
-                             squeeze=False)
+    fig, axes = plt.subplots(n_rows, n_cols, squeeze=False,
+                             figsize=(max(width * n_cols + 0.6, 6.5), height * n_rows + 1.2))
     return fig, axes
+
+
+def _suptitle(fig, text: str) -> None:
+    """A title wrapped to the figure's width (a one-panel figure must not cut it off)."""
+    import textwrap
+
+    width = int(fig.get_figwidth() * 11)
+    fig.suptitle("\n".join(textwrap.fill(line, width) for line in text.split("\n")), fontsize=10)
 
 
 def plot_curves(runs: list[LearnerRun]):
@@ -287,8 +296,8 @@ def plot_curves(runs: list[LearnerRun]):
             ax.set_ylabel("moving-average reward (200 steps)")
             ax.grid(alpha=0.3)
             ax.legend(fontsize=7, loc="lower right")
-    fig.suptitle("Learning curves of the DQN agents (mean over runs, band: interquartile range)\n"
-                 + _setting_text(runs), fontsize=11)
+    _suptitle(fig, "Learning curves of the DQN agents (mean over runs, band: interquartile "
+                   "range)\n" + _setting_text(runs))
     fig.tight_layout()
     return fig
 
@@ -317,8 +326,8 @@ def plot_threshold(runs: list[LearnerRun], task: int = 1, vision: str = "3x1"):
         ax.grid(alpha=0.3)
         ax.legend(fontsize=7, loc="lower right")
     n, h = vision.split("x")
-    fig.suptitle(f"Best and worst agent of each run (first and last to exceed 0.1), task {task}, "
-                 f"{n} x {n} x {h}, mean over runs\n{_setting_text(runs)}", fontsize=11)
+    _suptitle(fig, f"Best and worst agent of each run (first and last to exceed 0.1), task "
+                   f"{task}, {n} x {n} x {h}, mean over runs\n{_setting_text(runs)}")
     fig.tight_layout()
     return fig
 
@@ -327,7 +336,7 @@ def plot_heatmaps(runs: list[LearnerRun], agent_type: str = REFERENCE):
     """The thesis's Figure 5.3 (5.6, 5.9): a row per task, a panel per vision setting, how
     often the trained agents of ``agent_type`` stood on each cell over the greedy steps with
     learning off, summed over the runs, as a share of all visits; walls hatched grey."""
-    import matplotlib.pyplot as plt
+    from matplotlib.colors import ListedColormap
 
     configs = configurations(runs)
     keys = [(t, v) for t, v, ty in configs if ty == agent_type
@@ -339,7 +348,6 @@ def plot_heatmaps(runs: list[LearnerRun], agent_type: str = REFERENCE):
     visions = sorted({v for _, v in keys}, key=_vorder)
     fig, axes = _grid(len(tasks), len(visions), width=3.0, height=3.0)
     walls = wall_grid()
-    image = None
     for i, task in enumerate(tasks):
         for j, vision in enumerate(visions):
             ax = axes[i][j]
@@ -350,8 +358,10 @@ def plot_heatmaps(runs: list[LearnerRun], agent_type: str = REFERENCE):
             counts = np.sum([r.visits for r in group], axis=0).astype(float)
             share = np.ma.masked_array(counts / counts.sum(), mask=walls)
             image = ax.imshow(share, cmap="viridis", vmin=0)
-            ax.imshow(np.ma.masked_array(np.ones_like(share), mask=~walls), cmap="Greys",
-                      vmin=0, vmax=2.5)
+            ax.imshow(np.ma.masked_array(np.ones(walls.shape), mask=~walls),
+                      cmap=ListedColormap(["#8c8c8c"]))
+            for gx, gy in GOALS.get(task, ()):
+                ax.plot(gx, gy, "x", color="white", ms=7, mew=2)
             ax.set_xticks(range(SIZE))
             ax.set_yticks(range(SIZE))
             ax.tick_params(labelsize=7)
@@ -360,8 +370,8 @@ def plot_heatmaps(runs: list[LearnerRun], agent_type: str = REFERENCE):
             ax.set_xlabel("x")
             ax.set_ylabel("y")
             fig.colorbar(image, ax=ax, fraction=0.046, pad=0.04, label="share of visits")
-    fig.suptitle(f"Where the trained {agent_type} agents go (greedy, learning off; walls grey)\n"
-                 + _setting_text(runs), fontsize=10)
+    _suptitle(fig, f"Where the trained {agent_type} agents stand after each greedy step "
+                   f"(learning off; walls grey; the goal cell x is never occupied after a step, "
+                   f"an agent that reaches it respawns)\n" + _setting_text(runs))
     fig.tight_layout()
-    plt.close("all") if image is None else None
     return fig

@@ -52,10 +52,11 @@ XLA_ONE_THREAD = "--xla_cpu_multi_thread_eigen=false intra_op_parallelism_thread
 
 def default_group_size(observation_size: int) -> int:
     """Runs vmapped together in one worker, by the DQN's input size D (measured on 2 cores with
-    two pinned single-threaded workers, B = 8: at D ≤ 135 groups of 25 run as fast as 50 and
-    faster than 10; at D = 243 and 1215 groups of 5 beat 25 by 15 % and 70 %, Adam's state and
-    the memories of large groups no longer fitting the cache)."""
-    return 25 if observation_size <= 135 else 5
+    two pinned single-threaded workers, B = 8: at D ≤ 135 groups of 50 run as fast as 25 and
+    compile half as often, each group compiling its configuration once; at D = 243 and 1215
+    groups of 5 beat 25 by 15 % and 70 %, Adam's state and the memories of large groups no
+    longer fitting the cache, and beat 1 and 2 by 7–15 %)."""
+    return 50 if observation_size <= 135 else 5
 
 
 @dataclass(frozen=True)
@@ -68,7 +69,7 @@ class StudyPlan:
     runs: int = 50
     steps: int = 50_000
     seed: int = 1
-    batch_size: int = 8
+    batch_size: int = 8      # AgentConfig's defaults (see .agents)
     target_period: int = 100
     heatmap_steps: int = 5000
     chunk: int = 5000
@@ -317,14 +318,14 @@ def advance(task: dict) -> dict:
     import jax
     import numpy as np
 
-    from evoforage.problems.sharing.training import (
-        Trainer, final_performance, to_numpy,
-    )
+    from evoforage.problems.sharing.problem import use_compilation_cache
+    from evoforage.problems.sharing.training import Trainer, final_performance, to_numpy
 
     started = time.perf_counter()
     config = _run_config_object(task["config"])
     trainer = _TRAINERS.get(config)
     if trainer is None:
+        use_compilation_cache(jax)  # a configuration compiles once per machine, not per worker
         trainer = _TRAINERS[config] = Trainer(config)
     states = Path(task["states"])
     cached = _STATES.pop(task["name"], None)
@@ -403,6 +404,7 @@ def run_study(store, plan: StudyPlan, quiet: bool = False) -> dict:
     """Run (or resume) the plan into ``store``; returns a summary."""
     import multiprocessing as mp
     from concurrent.futures import FIRST_COMPLETED, ProcessPoolExecutor, wait
+    from concurrent.futures.process import BrokenProcessPool
 
     from rich.console import Console
     from rich.progress import (BarColumn, MofNCompleteColumn, Progress, TextColumn,
@@ -438,8 +440,9 @@ def run_study(store, plan: StudyPlan, quiet: bool = False) -> dict:
 
         queue = list(groups)
         running = {}
-        while queue or running:
-            while queue and len(running) < plan.workers:
+        broken = False  # a worker died (say, out of memory): the pool takes no more work
+        while (queue and not broken) or running:
+            while queue and not broken and len(running) < plan.workers:
                 group = queue.pop(0)
                 running[submit(group)] = group
             finished, _ = wait(running, return_when=FIRST_COMPLETED)
@@ -448,6 +451,7 @@ def run_study(store, plan: StudyPlan, quiet: bool = False) -> dict:
                 try:
                     result = future.result()
                 except Exception as err:  # a failed chunk is recorded and the others go on
+                    broken = broken or isinstance(err, BrokenProcessPool)
                     message = f"chunk at step {group.step} failed: {type(err).__name__}: {err}"
                     for run_id in group.run_ids:
                         store.set_status(run_id, "failed", error=message)
@@ -463,7 +467,11 @@ def run_study(store, plan: StudyPlan, quiet: bool = False) -> dict:
                     (states / old).unlink(missing_ok=True)
                 if group.state_file is None:
                     progress.advance(runs_bar, len(group.run_ids))
+                elif broken:
+                    queue.insert(0, group)
                 else:
                     running[submit(group)] = group
+    if broken:
+        failed.append(f"a worker process died; {len(queue)} groups of runs were not continued")
     return {"runs": total_runs, "runs_before": done_before, "failed": failed,
             "seconds": time.perf_counter() - started, "workers": plan.workers}

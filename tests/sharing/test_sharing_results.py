@@ -1,0 +1,84 @@
+"""The DQN study's table and findings on hand-built runs (no JAX): means, standard deviations,
+Mann–Whitney against PS-None with Holm, each finding's verdict, and settings never pooled."""
+
+from __future__ import annotations
+
+import json
+
+import numpy as np
+import pytest
+
+from evoforage.errors import StoreError
+from evoforage.problems.sharing.results import (
+    LearnerRun, _check_settings, findings, table,
+)
+
+SETTING = json.dumps({"run": {"agent": {"batch_size": 8, "target_period": 100,
+                                        "optimizer": "adam"}}, "steps": 1000})
+
+
+def run(kind, score, early=0.0, task=1, window=3, history=1, seed=0, setting=SETTING):
+    """A run whose four agents end at ``score`` and whose moving average is ``early`` over the
+    first 5 000 steps."""
+    steps = np.arange(100, 10_001, 100)
+    average = np.where(steps[:, None] <= 5000, early, score) * np.ones((len(steps), 4))
+    average[0] = np.nan
+    return LearnerRun(run_id=seed, type=kind, task=task, window=window, history=history,
+                      seed=seed, steps=steps, moving_average=average, final=np.full(4, score),
+                      first_above=np.full(4, -1), visits=None, setting=setting, wall_seconds=1.0)
+
+
+def study(scores: dict, early: dict | None = None, window=3, n=8):
+    early = early or {}
+    return [run(kind, s + 0.01 * i, early.get(kind, 0.0) + 0.01 * i, window=window, seed=i)
+            for kind, s in scores.items() for i in range(n)]
+
+
+THESIS_LIKE = {"PS-None": 0.5, "PS-US": 0.3, "PS-PS": 0.1, "PS-PUS": 0.35, "PUS-PS": 0.32}
+FAST_EARLY = {"PS-None": 0.0, "PS-US": 0.0, "PS-PS": 0.2, "PS-PUS": 0.2, "PUS-PS": 0.2}
+
+
+def test_the_table_gives_mean_std_and_holm_against_ps_none():
+    rows = {r["type"]: r for r in table(study(THESIS_LIKE))["rows"]}
+    scores = 0.5 + 0.01 * np.arange(8)
+    assert rows["PS-None"]["mean"] == pytest.approx(scores.mean())
+    assert rows["PS-None"]["std"] == pytest.approx(scores.std(ddof=1))
+    assert rows["PS-None"]["p"] is None and rows["PS-None"]["runs"] == 8
+    # eight runs each, fully separated: the exact two-sided p is 2 / C(16, 8)
+    assert rows["PS-PS"]["p"] == pytest.approx(2 / 12870, rel=1e-6)
+    assert all(rows[t]["significant"] for t in ("PS-US", "PS-PS", "PS-PUS", "PUS-PS"))
+
+
+def test_holm_keeps_a_weak_difference_out():
+    scores = dict(THESIS_LIKE, **{"PS-PUS": 0.5})  # equal to PS-None: p = 1
+    rows = {r["type"]: r for r in table(study(scores))["rows"]}
+    assert rows["PS-PUS"]["p"] == pytest.approx(1.0) and rows["PS-PUS"]["significant"] is False
+
+
+def verdicts(runs):
+    return {f["finding"]: [b["verdict"] for b in f["blocks"]] for f in findings(runs)}
+
+
+def test_the_four_findings_hold_on_thesis_like_runs():
+    runs = study(THESIS_LIKE, FAST_EARLY) + study(THESIS_LIKE, FAST_EARLY, window=9)
+    assert verdicts(runs) == {1: ["holds", "holds"], 2: ["holds", "holds"], 3: ["holds"],
+                              4: ["holds", "holds"]}
+
+
+def test_the_findings_fail_where_the_runs_say_otherwise():
+    reversed_ = {"PS-None": 0.1, "PS-US": 0.5, "PS-PS": 0.6, "PS-PUS": 0.3, "PUS-PS": 0.3}
+    runs = study(reversed_) + study(reversed_, window=9)  # no early lead either
+    assert verdicts(runs) == {1: ["does not hold"] * 2, 2: ["does not hold"] * 2,
+                              3: ["does not hold"], 4: ["does not hold"] * 2}
+
+
+def test_an_ordering_without_significance_is_said_so():
+    close = dict(THESIS_LIKE, **{"PS-US": 0.495})
+    runs = [run(k, s + 0.1 * (i % 2), seed=i) for k, s in close.items() for i in range(4)]
+    assert verdicts(runs)[4] == ["holds, not significant"]
+
+
+def test_runs_of_one_configuration_under_two_settings_are_refused():
+    other = SETTING.replace('"batch_size": 8', '"batch_size": 32')
+    with pytest.raises(StoreError, match="under two settings"):
+        _check_settings([run("PS-None", 0.1), run("PS-None", 0.1, seed=1, setting=other)], "x.db")
