@@ -138,7 +138,8 @@ def _bench_learners(args) -> int:
     import json
 
     from evoforage.problems.sharing.agents import AgentConfig
-    from evoforage.problems.sharing.training import THESIS_VISIONS, RunConfig, learner_bench
+    from evoforage.problems.sharing.study import learner_bench
+    from evoforage.problems.sharing.training import THESIS_VISIONS, RunConfig
 
     stride = RunConfig().stride
     if args.steps % stride:

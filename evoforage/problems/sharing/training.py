@@ -25,7 +25,6 @@ resume at a chunk boundary with the same result as an uninterrupted run.
 
 from __future__ import annotations
 
-import os
 import time
 from dataclasses import dataclass, field
 from functools import partial
@@ -239,56 +238,3 @@ def study_projection(agent_steps_per_second: float, n_agents: int = 4, **study) 
     size = {**THESIS_STUDY, **study}
     agent_steps = size["types"] * size["tasks"] * size["runs"] * size["steps"] * n_agents
     return agent_steps / agent_steps_per_second / 3600.0
-
-
-def learner_bench(visions=THESIS_VISIONS, groups=(5, 25), n_steps: int = 500,
-                  repeats: int = 2, agent: AgentConfig | None = None,
-                  workers: int | None = None) -> dict:
-    """The DQN agents' throughput (learning included; task 1, PS-PS) for each vision setting
-    in each process layout, the fastest layout chosen, and the thesis's whole study projected
-    from the chosen rates.
-
-    Layouts: one process with XLA's own threads running a group of the largest size in
-    ``groups``; and ``workers`` processes (default: one per core), each pinned to one core
-    with XLA single-threaded (as :mod:`.study` runs them), all timing a group of each size in
-    ``groups`` at once, their rates summed."""
-    import multiprocessing as mp
-    from concurrent.futures import ProcessPoolExecutor
-
-    from .study import default_group_size, start_worker
-
-    agent = agent or AgentConfig()
-    workers = workers or len(os.sched_getaffinity(0))
-    context = mp.get_context("spawn")
-    rows = []
-    for window, history in visions:
-        config = RunConfig(world=WorldConfig(task=1, window=window, history=history),
-                           agent_type="PS-PS", agent=agent)
-        layouts = []
-        with ProcessPoolExecutor(1, mp_context=context) as pool:
-            rate = pool.submit(measure_throughput, config, max(groups), n_steps, repeats).result()
-        layouts.append({"layout": f"1 process, XLA threads, groups of {max(groups)}",
-                        "processes": 1, "group": max(groups),
-                        "agent_steps_per_s": rate["agent_steps_per_second"]})
-        cores = context.Queue()
-        for core in sorted(os.sched_getaffinity(0))[:workers]:
-            cores.put(core)
-        with ProcessPoolExecutor(workers, mp_context=context, initializer=start_worker,
-                                 initargs=(cores, os.getpid())) as pool:
-            for group in groups:
-                # every worker times at once, so the rates are those of the full machine
-                futures = [pool.submit(measure_throughput, config, group, n_steps, repeats)
-                           for _ in range(workers)]
-                total = sum(f.result()["agent_steps_per_second"] for f in futures)
-                layouts.append({"layout": f"{workers} pinned single-threaded processes, "
-                                          f"groups of {group}",
-                                "processes": workers, "group": group, "agent_steps_per_s": total})
-        chosen = max(layouts, key=lambda row: row["agent_steps_per_s"])
-        rows.append({"window": window, "history": history, "layouts": layouts,
-                     "chosen": chosen["layout"], "agent_steps_per_s": chosen["agent_steps_per_s"],
-                     "study_default_group": default_group_size(config.world.observation_size),
-                     "study_hours": study_projection(chosen["agent_steps_per_s"])})
-    return {"batch_size": agent.batch_size, "target_period": agent.target_period,
-            "n_steps": n_steps, "visions": rows,
-            "study_hours": sum(r["study_hours"] for r in rows),
-            "n3_half_hours": sum(r["study_hours"] for r in rows if r["window"] == 3)}
