@@ -252,12 +252,21 @@ COLOURS = {"PS-None": "#1f77b4", "PS-US": "#ff7f0e", "PS-PS": "#d62728", "PS-PUS
            "PUS-PS": "#9467bd"}
 
 
-def _grid(n_rows, n_cols, width=3.6, height=2.8):
+def _grid(n_rows, n_cols, width=3.6, height=2.8, sharey=False):
     import matplotlib.pyplot as plt
 
-    fig, axes = plt.subplots(n_rows, n_cols, squeeze=False,
+    fig, axes = plt.subplots(n_rows, n_cols, squeeze=False, sharey=sharey,
                              figsize=(max(width * n_cols + 0.6, 6.5), height * n_rows + 1.2))
     return fig, axes
+
+
+def _step_axis(ax) -> None:
+    """Steps in thousands, a few ticks: narrow panels must not run their labels together."""
+    from matplotlib.ticker import FuncFormatter, MaxNLocator
+
+    ax.xaxis.set_major_locator(MaxNLocator(5))
+    ax.xaxis.set_major_formatter(FuncFormatter(lambda x, _: f"{x / 1000:g}k" if x else "0"))
+    ax.set_xlabel("step")
 
 
 def _suptitle(fig, text: str) -> None:
@@ -292,7 +301,7 @@ def plot_curves(runs: list[LearnerRun]):
                 ax.fill_between(steps[keep], lo, hi, color=COLOURS[ty], alpha=0.12, lw=0)
             n, h = vision.split("x")
             ax.set_title(f"task {task}, {n} x {n} x {h}", fontsize=10)
-            ax.set_xlabel("step")
+            _step_axis(ax)
             ax.set_ylabel("moving-average reward (200 steps)")
             ax.grid(alpha=0.3)
             ax.legend(fontsize=7, loc="lower right")
@@ -309,7 +318,7 @@ def plot_threshold(runs: list[LearnerRun], task: int = 1, vision: str = "3x1"):
     types = [ty for ty in AGENT_TYPE_NAMES if (task, vision, ty) in configs]
     if not types:
         raise StoreError(f"the database holds no finished run of task {task} vision {vision}")
-    fig, axes = _grid(1, len(types), width=3.2)
+    fig, axes = _grid(1, len(types), width=3.2, sharey=True)
     for ax, ty in zip(axes[0], types):
         group = configs[(task, vision, ty)]
         best, worst = best_and_worst(np.array([r.first_above for r in group]))
@@ -321,8 +330,9 @@ def plot_threshold(runs: list[LearnerRun], task: int = 1, vision: str = "3x1"):
                     label=f"{which} agent")
         ax.axhline(0.1, color="grey", lw=0.8, ls=":", label="threshold 0.1")
         ax.set_title(f"{ty} ({len(group)} runs)", fontsize=10)
-        ax.set_xlabel("step")
-        ax.set_ylabel("moving-average reward")
+        _step_axis(ax)
+        if ax is axes[0][0]:
+            ax.set_ylabel("moving-average reward")
         ax.grid(alpha=0.3)
         ax.legend(fontsize=7, loc="lower right")
     n, h = vision.split("x")
