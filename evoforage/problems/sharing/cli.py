@@ -75,6 +75,26 @@ def register(sub) -> None:
                    help="heatmaps: the agent type (default PS-None, as the thesis)")
     p.set_defaults(func=cmd_plot)
 
+    from .gpcompare import cmd_gp_compare
+
+    g = sub.add_parser("gp-compare", help="GP against the DQN agents of a study on one task and "
+                                          "vision, at equal environment steps and equal wall time",
+                       description="Reads the DQN runs of TASK x VISION from --db, evolves GP for "
+                                   "SEEDS seeds at each budget into --gp-db (reused and resumed "
+                                   "there), scores each run's last best on held-out episodes "
+                                   "(last 200 of 1 000 steps) and tests every row against "
+                                   "PS-None (Mann-Whitney, Holm).")
+    g.add_argument("--db", required=True, metavar="DQN.db", help="the DQN study's run database")
+    g.add_argument("--task", type=int, choices=[1, 2, 3], required=True, help="the task")
+    g.add_argument("--vision", required=True, metavar="NxH", help="3x1, 3x5, 9x1 or 9x5")
+    g.add_argument("--seeds", type=positive_int, default=10,
+                   help="GP runs of each budget, seeds 1..SEEDS (default 10)")
+    g.add_argument("--gp-db", default="runs/sharing-gp.db", dest="gp_db",
+                   help="the GP runs' database (default runs/sharing-gp.db)")
+    g.add_argument("--json", action="store_true", help="print one JSON object")
+    g.add_argument("--quiet", action="store_true", help="no progress bars")
+    g.set_defaults(func=cmd_gp_compare)
+
 
 def plan_from_args(args):
     from .study import StudyPlan, parse_vision

@@ -1,0 +1,306 @@
+"""``evoforage sharing gp-compare``: GP against the DQN agents on the same task and vision, at
+equal environment steps and at equal wall time.
+
+The DQN side is read from a study's run database (:func:`.results.load_runs`): for every agent
+type of the task × vision, the thesis's metric of each run (the agents' mean reward per step over
+the last 200 steps of the run), its environment steps (a run of ``steps`` steps is that many
+environment steps, each moving the four agents) and its wall seconds (its share of one core).
+
+The GP side is evolved through the engine into a run database of its own, by the code path of
+``evoforage evolve --problem sharing`` (:func:`evoforage.progress.evolve_with_progress`, serial
+executor, one process), one run per seed and budget, so every run is recorded with its
+configuration, seed and versions; a run already finished in that database is reused and an
+unfinished one resumed. The budgets, for a DQN run of S environment steps and W wall seconds:
+
+* **equal environment steps**: population 25 × 4 generations × 1 episode × S / 100 steps, every
+  evaluation of every generation counted (25 · 4 · 1 · S/100 = S; the thesis's S = 50 000 gives
+  episodes of 500 steps);
+* **equal wall time**: the same population and episodes, and as many generations as fit in W at
+  GP's measured seconds per generation: the median wall seconds of the equal-step runs'
+  generations after the first (warm: the world is compiled; breeding included). W is the
+  reference type's (PS-None's) mean per-run wall seconds.
+
+GP's reward, comparable with the DQN metric: the best individual of a run's last generation (by
+its fitness there) is run on held-out episodes, ``HELD_OUT_EPISODES`` episodes of 1 000 steps
+from a seed the evolution never used (:func:`held_out_seed`), scored over the last 200 steps of
+each, as mean reward per agent-step. Each row is compared with PS-None by the two-sided
+Mann–Whitney U test, Holm's correction over all the table's comparisons.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+import sys
+
+import numpy as np
+
+from evoforage.errors import ConfigError, StoreError
+
+POPULATION = 25
+GENERATIONS_AT_EQUAL_STEPS = 4
+EPISODES = 1
+GP_PRESET = "quick"          # the GP settings beside population and generations (depth, operators)
+HELD_OUT_EPISODES = 10
+HELD_OUT_STEPS = 1000
+HELD_OUT_SCORED_STEPS = 200  # the thesis's window: the last 200 steps
+REFERENCE = "PS-None"
+EQUAL_STEPS, EQUAL_WALL = "GP equal steps", "GP equal wall"
+
+
+def held_out_seed(run_seed: int) -> int:
+    """The held-out episodes' seed of a GP run: from the evaluation seeds' family, at an index
+    past the generations' (they use ``WORLD_SEED_INDEX``), so no generation met it."""
+    from evoforage.engine.rng import evaluation_seed
+
+    from .problem import WORLD_SEED_INDEX
+
+    return evaluation_seed(run_seed, 0, WORLD_SEED_INDEX + 1)
+
+
+# --------------------------------------------------------------------------- the DQN side
+def dqn_block(db, task: int, vision: str) -> dict:
+    """The DQN runs of ``task`` × ``vision`` in ``db``: their environment steps S (refused if the
+    types differ), and per type the scores, mean ± std, runs and mean wall seconds."""
+    from .results import configurations, load_runs
+
+    runs = load_runs(db)
+    configs = configurations(runs)
+    present = {(t, v) for t, v, _ in configs}
+    if (task, vision) not in present:
+        have = ", ".join(f"task {t} vision {v}" for t, v in sorted(present)) or "none"
+        raise StoreError(f"{db} holds no finished DQN run of task {task} vision {vision} "
+                         f"(it holds: {have})")
+    types = {ty: group for (t, v, ty), group in configs.items() if (t, v) == (task, vision)}
+    steps = {json.loads(r.setting)["steps"] for group in types.values() for r in group}
+    if len(steps) != 1:
+        raise StoreError(f"{db}: the DQN runs of task {task} vision {vision} differ in steps "
+                         f"({sorted(steps)}); compare one length of run at a time")
+    rows = []
+    for ty, group in types.items():
+        scores = [r.score for r in group]
+        rows.append({"learner": "dqn", "type": ty, "runs": len(group), "scores": scores,
+                     "mean": float(np.mean(scores)), "std": _std(scores),
+                     "env_steps": int(next(iter(steps))),
+                     "wall_seconds": float(np.mean([r.wall_seconds for r in group]))})
+    return {"steps": int(next(iter(steps))), "rows": rows}
+
+
+def _std(values) -> float:
+    return float(np.std(values, ddof=1)) if len(values) > 1 else math.nan
+
+
+# --------------------------------------------------------------------------- the budgets
+def episode_steps(dqn_steps: int) -> int:
+    """The GP episode length that makes population × generations × episodes × steps equal a DQN
+    run's environment steps."""
+    per_step = POPULATION * GENERATIONS_AT_EQUAL_STEPS * EPISODES
+    if dqn_steps % per_step:
+        raise StoreError(f"the DQN runs' {dqn_steps} steps are not a multiple of {per_step} "
+                         f"(population {POPULATION} x {GENERATIONS_AT_EQUAL_STEPS} generations x "
+                         f"{EPISODES} episode): no GP budget equals them exactly")
+    return dqn_steps // per_step
+
+
+def gp_experiments(plugin, task: int, window: int, history: int, steps: int,
+                   generations: int, seeds: list[int]) -> list:
+    """One resolved experiment a seed, as ``evoforage evolve --problem sharing --preset quick
+    --pop 25 --gens G --episodes 1 --steps L --executor serial`` would resolve it."""
+    return [plugin.resolve(None, {"preset": GP_PRESET, "pop": POPULATION, "gens": generations,
+                                  "episodes": EPISODES, "steps": steps, "task": task,
+                                  "window": window, "history": history,
+                                  "executor": "serial", "seed": seed})
+            for seed in seeds]
+
+
+def evolve_all(store, plugin, experiments: list, label: str, quiet: bool) -> list[int]:
+    """The run of every experiment, finished: reused if finished in ``store``, resumed if
+    unfinished, else evolved."""
+    from evoforage.driver import create_run, sweep_plan
+    from evoforage.progress import evolve_with_progress
+
+    run_ids = []
+    for i, (exp, existing) in enumerate(sweep_plan(store, plugin, experiments)):
+        if existing is not None and existing["status"] == "finished":
+            run_ids.append(existing["run_id"])
+            continue
+        resume = existing is not None  # from its last checkpoint, or from scratch if none
+        run_id = existing["run_id"] if existing is not None else create_run(store, plugin, exp)
+        evolve_with_progress(plugin.make_problem(exp), exp.gp, store, run_id, exp.executor,
+                             seed=exp.seed, resume=resume, quiet=quiet,
+                             study=(i, len(experiments), label), teams=False)
+        run_ids.append(run_id)
+    return run_ids
+
+
+def seconds_per_generation(store, run_ids: list[int]) -> float:
+    """GP's warm seconds per generation: the median recorded wall seconds of the runs'
+    generations after the first."""
+    walls = [g["wall_seconds"] for r in run_ids for g in store.generations(r)
+             if g["generation"] > 0]
+    if not walls:
+        raise StoreError("the equal-step GP runs recorded no generation after the first to time")
+    return float(np.median(walls))
+
+
+# --------------------------------------------------------------------------- GP's reward
+def evolution_seeds(store, run_id: int) -> set[int]:
+    """Every seed the run's evaluations were run on."""
+    return {int(s) for (s,) in store.conn.execute(
+        "SELECT DISTINCT seed FROM evaluations WHERE run_id = ?", (run_id,))}
+
+
+def env_steps_of_run(store, run_id: int) -> int:
+    """The environment steps of all the run's evaluations, as recorded."""
+    (total,) = store.conn.execute(
+        "SELECT SUM(json_extract(metrics_json, '$.env_steps')) FROM evaluations"
+        " WHERE run_id = ? AND failed = 0", (run_id,)).fetchone()
+    return int(total or 0)
+
+
+def held_out_score(store, plugin, run_id: int) -> dict:
+    """The best individual of the run's last generation on the held-out episodes: mean reward per
+    agent-step over the last 200 of each of ``HELD_OUT_EPISODES`` episodes of 1 000 steps."""
+    from .problem import run_trees
+
+    run = store.run(run_id)
+    exp = plugin.from_stored(run["config"])
+    last = run["generations_done"] - 1
+    row = store.conn.execute(
+        "SELECT idx, tree, fitness FROM individuals WHERE run_id = ? AND generation = ?"
+        " AND fitness IS NOT NULL ORDER BY fitness DESC, idx ASC LIMIT 1",
+        (run_id, last)).fetchone()
+    if row is None:
+        raise StoreError(f"run {run_id}: generation {last} has no evaluated individual")
+    idx, tree, fitness = row
+    (parsed,) = plugin.stored_trees(exp, tree, f"run {run_id}: table individuals: generation "
+                                    f"{last} #{idx}")
+    seed = held_out_seed(exp.seed)
+    if seed in evolution_seeds(store, run_id):
+        raise StoreError(f"run {run_id}: the held-out seed {seed} was met in evolution")
+    result = run_trees([str(parsed)], task=exp.task, window=exp.window, history=exp.history,
+                       steps=HELD_OUT_STEPS, episodes=HELD_OUT_EPISODES, seed=seed,
+                       max_depth=exp.gp.max_depth, scored_steps=HELD_OUT_SCORED_STEPS)
+    return {"run_id": run_id, "seed": exp.seed, "held_out_seed": seed, "generation": last,
+            "index": idx, "tree": str(parsed), "training_fitness": fitness,
+            "score": float(result["fitness"][0]), "goals": int(result["goals"][0]),
+            "collisions": int(result["collisions"][0]),
+            "env_steps": env_steps_of_run(store, run_id), "wall_seconds": run["wall_seconds"]}
+
+
+def gp_row(name: str, scored: list[dict], budget: dict) -> dict:
+    scores = [s["score"] for s in scored]
+    return {"learner": "gp", "type": name, "runs": len(scored), "scores": scores,
+            "mean": float(np.mean(scores)), "std": _std(scores),
+            "env_steps": float(np.mean([s["env_steps"] for s in scored])),
+            "wall_seconds": float(np.mean([s["wall_seconds"] for s in scored])),
+            "budget": budget, "seeds": scored}
+
+
+# --------------------------------------------------------------------------- the comparison
+def parse_dqn_vision(text: str) -> tuple[int, int]:
+    from .study import VISIONS, parse_vision
+
+    n, h = parse_vision(text)
+    if (n, h) not in VISIONS:
+        raise ConfigError("--vision", None, "", f"must be one of the study's settings "
+                          f"{', '.join(f'{a}x{b}' for a, b in VISIONS)}, not {text!r}")
+    return n, h
+
+
+def compare(dqn_db, task: int, vision: str, seeds: int, gp_db, quiet: bool = True) -> dict:
+    """The whole comparison (module docs) as one JSON-able dict."""
+    from evoforage.analysis.stats import ALPHA, holm, mann_whitney_p
+    from evoforage.problems import get_problem
+    from evoforage.store.db import RunStore
+
+    if seeds < 1:
+        raise ConfigError("--seeds", None, "", f"must be at least 1, not {seeds}")
+    window, history = parse_dqn_vision(vision)
+    vision = f"{window}x{history}"
+    dqn = dqn_block(dqn_db, task, vision)  # every input checked before anything is written
+    plugin = get_problem("sharing")
+    steps = episode_steps(dqn["steps"])
+    wall_row = next((r for r in dqn["rows"] if r["type"] == REFERENCE), dqn["rows"][0])
+    wall_budget = wall_row["wall_seconds"]
+    seed_list = list(range(1, seeds + 1))
+    gp_rows, budgets = [], {}
+    store = RunStore(gp_db)
+    try:
+        equal = gp_experiments(plugin, task, window, history, steps,
+                               GENERATIONS_AT_EQUAL_STEPS, seed_list)
+        equal_ids = evolve_all(store, plugin, equal, EQUAL_STEPS, quiet)
+        budgets["equal_steps"] = {
+            "population": POPULATION, "generations": GENERATIONS_AT_EQUAL_STEPS,
+            "episodes": EPISODES, "steps": steps,
+            "env_steps": POPULATION * GENERATIONS_AT_EQUAL_STEPS * EPISODES * steps,
+            "rule": f"population {POPULATION} x {GENERATIONS_AT_EQUAL_STEPS} generations x "
+                    f"{EPISODES} episode x (DQN steps {dqn['steps']} / "
+                    f"{POPULATION * GENERATIONS_AT_EQUAL_STEPS * EPISODES}) steps"}
+        gp_rows.append(gp_row(EQUAL_STEPS, [held_out_score(store, plugin, r) for r in equal_ids],
+                              budgets["equal_steps"]))
+        per_generation = seconds_per_generation(store, equal_ids)
+        generations = int(wall_budget // per_generation)
+        budgets["equal_wall"] = {
+            "population": POPULATION, "episodes": EPISODES, "steps": steps,
+            "wall_seconds": wall_budget, "wall_of": wall_row["type"],
+            "seconds_per_generation": per_generation, "generations": generations or None,
+            "env_steps": POPULATION * generations * EPISODES * steps}
+        if generations >= 1:
+            wall = gp_experiments(plugin, task, window, history, steps, generations, seed_list)
+            wall_ids = evolve_all(store, plugin, wall, EQUAL_WALL, quiet)
+            gp_rows.append(gp_row(EQUAL_WALL, [held_out_score(store, plugin, r)
+                                               for r in wall_ids], budgets["equal_wall"]))
+        else:
+            budgets["equal_wall"]["note"] = (
+                f"the DQN run's {wall_budget:.3g} s cannot buy one GP generation "
+                f"({per_generation:.3g} s)")
+    finally:
+        store.close()
+    rows = dqn["rows"] + gp_rows
+    reference = next((r["scores"] for r in rows if r["type"] == REFERENCE), None)
+    pvalues = ({r["type"]: mann_whitney_p(r["scores"], reference) for r in rows
+                if r["type"] != REFERENCE} if reference is not None else {})
+    significant = holm(pvalues)
+    for r in rows:
+        r["p"], r["significant"] = pvalues.get(r["type"]), significant.get(r["type"])
+    return {"task": task, "vision": vision, "dqn_db": str(dqn_db), "gp_db": str(gp_db),
+            "dqn_steps": dqn["steps"], "reference": REFERENCE, "alpha": ALPHA,
+            "budgets": budgets,
+            "held_out": {"episodes": HELD_OUT_EPISODES, "steps": HELD_OUT_STEPS,
+                         "scored_steps": HELD_OUT_SCORED_STEPS},
+            "rows": rows}
+
+
+def cmd_gp_compare(args) -> int:
+    from evoforage.progress import fmt, print_json
+
+    out = compare(args.db, args.task, args.vision, args.seeds, args.gp_db,
+                  quiet=args.quiet or args.json)
+    if args.json:
+        print_json(out)
+        return 0
+    b = out["budgets"]
+    eq, wall = b["equal_steps"], b["equal_wall"]
+    print(f"sharing gp-compare: task {out['task']}, vision {out['vision']}; DQN {out['dqn_db']}, "
+          f"GP {out['gp_db']}")
+    print(f"  equal steps: {eq['rule']} = {eq['env_steps']:,} env steps")
+    timing = (f"{wall['generations']} generations" if wall["generations"]
+              else wall.get("note", "no generation"))
+    print(f"  equal wall:  {wall['wall_of']}'s {wall['wall_seconds']:.2f} s per run / GP's "
+          f"{wall['seconds_per_generation']:.4f} s per generation (measured: median warm "
+          f"generation of the equal-step runs, serial, one process) = {timing}")
+    h = out["held_out"]
+    print(f"  reward: DQN the last 200 steps of its run; GP the last generation's best on "
+          f"{h['episodes']} held-out episodes of {h['steps']} steps, the last "
+          f"{h['scored_steps']} of each; mean reward per agent-step")
+    print(f"  p: two-sided Mann-Whitney against {out['reference']}, * significant after Holm "
+          f"over the {sum(r['p'] is not None for r in out['rows'])} comparisons at {out['alpha']}")
+    print(f"    {'':16s} {'runs':>4s} {'reward':>8s} {'+- std':>8s} {'env steps':>11s} "
+          f"{'wall s/run':>10s}  p")
+    for r in out["rows"]:
+        p = "" if r["p"] is None else f"{r['p']:.3g}{' *' if r['significant'] else ''}"
+        print(f"    {r['type']:16s} {r['runs']:4d} {r['mean']:8.3f} {fmt(r['std'], 3):>8s} "
+              f"{r['env_steps']:11,.0f} {r['wall_seconds']:10.2f}  {p}")
+    sys.stdout.flush()
+    return 0
