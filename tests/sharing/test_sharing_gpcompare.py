@@ -1,0 +1,140 @@
+"""``evoforage sharing gp-compare`` on a tiny DQN study (PS-None, 2 runs of 1 000 steps): GP's
+budgets (equal environment steps exactly, from the GP store's evaluation records; equal wall
+time from the measured seconds per generation), its runs recorded and reused in ``--gp-db``,
+the held-out episodes on a seed evolution never met, and bad input as one line and exit 2."""
+
+from __future__ import annotations
+
+import contextlib
+import io
+import json
+import sqlite3
+
+import pytest
+
+pytest.importorskip("jax")
+
+from evoforage.cli import main  # noqa: E402
+
+SEEDS = 2
+
+
+def run_json(capsys, argv) -> dict:
+    capsys.readouterr()
+    assert main(argv) == 0
+    return json.loads(capsys.readouterr().out)
+
+
+@pytest.fixture(scope="module")
+def dqn_db(tmp_path_factory):
+    db = tmp_path_factory.mktemp("dqn") / "dqn.db"
+    assert main(["sharing", "study", "--types", "PS-None", "--vision", "3x1", "--tasks", "1",
+                 "--runs", "2", "--steps", "1000", "--chunk", "500", "--heatmap-steps", "0",
+                 "--workers", "1", "--quiet", "--db", str(db)]) == 0
+    return db
+
+
+@pytest.fixture(scope="module")
+def compared(dqn_db, tmp_path_factory):
+    gp_db = tmp_path_factory.mktemp("gp") / "gp.db"
+    argv = ["sharing", "gp-compare", "--db", str(dqn_db), "--task", "1", "--vision", "3x1",
+            "--seeds", str(SEEDS), "--gp-db", str(gp_db), "--json"]
+    out = io.StringIO()  # module scope: no capsys
+    with contextlib.redirect_stdout(out):
+        assert main(argv) == 0
+    return argv, gp_db, json.loads(out.getvalue())
+
+
+def gp_runs(gp_db) -> list[dict]:
+    conn = sqlite3.connect(gp_db)
+    rows = conn.execute("SELECT run_id, seed, status, generations_done, config_json,"
+                        " versions_json FROM runs ORDER BY run_id").fetchall()
+    out = []
+    for run_id, seed, status, done, config, versions in rows:
+        (env_steps,) = conn.execute(
+            "SELECT SUM(json_extract(metrics_json, '$.env_steps')) FROM evaluations"
+            " WHERE run_id = ?", (run_id,)).fetchone()
+        seeds = {s for (s,) in conn.execute("SELECT seed FROM evaluations WHERE run_id = ?",
+                                            (run_id,))}
+        out.append({"run_id": run_id, "seed": seed, "status": status, "generations": done,
+                    "config": json.loads(config), "versions": json.loads(versions),
+                    "env_steps": env_steps, "seeds": seeds})
+    conn.close()
+    return out
+
+
+def test_equal_steps_is_the_dqn_runs_environment_steps_exactly(compared):
+    _, gp_db, out = compared
+    assert out["dqn_steps"] == 1000
+    equal = [r for r in gp_runs(gp_db) if r["generations"] == 4]
+    assert len(equal) == SEEDS
+    assert all(r["env_steps"] == 1000 for r in equal)  # 25 x 4 x 1 x 10, every evaluation
+    assert all(r["config"]["gp"]["population"] == 25 and r["config"]["episodes"] == 1
+               and r["config"]["steps"] == 10 for r in equal)
+    row = next(r for r in out["rows"] if r["type"] == "GP equal steps")
+    assert row["env_steps"] == 1000 and row["runs"] == SEEDS
+
+
+def test_equal_wall_buys_the_generations_that_fit_in_the_dqn_runs_wall_time(compared):
+    _, gp_db, out = compared
+    wall = out["budgets"]["equal_wall"]
+    dqn = next(r for r in out["rows"] if r["type"] == "PS-None")
+    assert wall["wall_seconds"] == pytest.approx(dqn["wall_seconds"])
+    assert wall["generations"] == int(dqn["wall_seconds"] // wall["seconds_per_generation"])
+    longer = [r for r in gp_runs(gp_db) if r["generations"] == wall["generations"]]
+    assert len(longer) == SEEDS
+    assert all(r["env_steps"] == 25 * wall["generations"] * 10 for r in longer)
+    row = next(r for r in out["rows"] if r["type"] == "GP equal wall")
+    # chosen from early generations, so later (larger) trees may overshoot a little
+    assert 0.5 * dqn["wall_seconds"] < row["wall_seconds"] < 2 * dqn["wall_seconds"]
+
+
+def test_gp_runs_are_recorded_and_reused(compared, capsys):
+    argv, gp_db, out = compared
+    runs = gp_runs(gp_db)
+    assert len(runs) == 2 * SEEDS
+    assert all(r["status"] == "finished" and r["config"]["problem"] == "sharing"
+               and r["config"]["executor"]["kind"] == "serial" and r["versions"]["evoforage"]
+               for r in runs)
+    assert sorted(r["seed"] for r in runs) == sorted(list(range(1, SEEDS + 1)) * 2)
+    again = run_json(capsys, argv)  # finished runs are read back, not evolved again
+    assert len(gp_runs(gp_db)) == 2 * SEEDS
+    assert [r["scores"] for r in again["rows"]] == [r["scores"] for r in out["rows"]]
+
+
+def test_held_out_episodes_were_never_met_in_evolution(compared):
+    _, gp_db, out = compared
+    runs = {r["run_id"]: r for r in gp_runs(gp_db)}
+    scored = [s for row in out["rows"] if row["learner"] == "gp" for s in row["seeds"]]
+    assert len(scored) == 2 * SEEDS
+    for s in scored:
+        assert s["held_out_seed"] not in runs[s["run_id"]]["seeds"]
+        assert s["generation"] == runs[s["run_id"]]["generations"] - 1
+    assert out["held_out"] == {"episodes": 10, "steps": 1000, "scored_steps": 200}
+    for row in out["rows"]:
+        if row["type"] != "PS-None":
+            assert 0 <= row["p"] <= 1 and isinstance(row["significant"], bool)
+
+
+@pytest.mark.parametrize("change, message", [
+    ({"--vision": "4x1"}, "--vision"),
+    ({"--task": "2"}, "no finished DQN run of task 2"),
+    ({"--db": "MISSING"}, "no run database"),
+    ({"--seeds": "0"}, "--seeds"),
+])
+def test_bad_input_is_one_line_and_exit_2(dqn_db, tmp_path, capsys, change, message):
+    options = {"--db": str(dqn_db), "--task": "1", "--vision": "3x1", "--seeds": "1",
+               "--gp-db": str(tmp_path / "gp.db")}
+    options.update(change)
+    if options["--db"] == "MISSING":
+        options["--db"] = str(tmp_path / "missing.db")
+    argv = ["sharing", "gp-compare", *[x for kv in options.items() for x in kv]]
+    capsys.readouterr()
+    try:
+        code = main(argv)
+    except SystemExit as exit_:  # argparse's refusals (--seeds 0) exit from the parser
+        code = exit_.code
+    err = capsys.readouterr().err
+    assert code == 2
+    assert len(err.strip().splitlines()) == 1 and message in err
+    assert not (tmp_path / "gp.db").exists()  # nothing written
