@@ -34,9 +34,44 @@ def dqn_db(tmp_path_factory):
     return db
 
 
+def evolve_seed_1(gp_db, stop_after: int | None = None) -> int:
+    """Seed 1's equal-step GP run into ``gp_db`` the way gp-compare makes it; with
+    ``stop_after``, interrupted (as by Ctrl-C) once that generation is written."""
+    from evoforage.driver import create_run, evolve_into_store
+    from evoforage.engine.evaluators import make_executor
+    from evoforage.problems import get_problem
+    from evoforage.problems.sharing.gpcompare import gp_experiments
+    from evoforage.store.db import RunStore
+
+    plugin = get_problem("sharing")
+    (exp,) = gp_experiments(plugin, 1, 3, 1, 10, 4, [1])
+
+    def stop(generation, stats):
+        if generation == stop_after:
+            raise KeyboardInterrupt
+
+    with RunStore(gp_db) as store, make_executor(exp.executor) as ex:
+        run_id = create_run(store, plugin, exp)
+        try:
+            evolve_into_store(plugin.make_problem(exp), exp.gp, store, run_id, ex,
+                              seed=exp.seed, on_generation=stop)
+        except KeyboardInterrupt:
+            pass
+    return run_id
+
+
+def last_generation(gp_db, run_id: int) -> list[tuple]:
+    conn = sqlite3.connect(gp_db)
+    rows = conn.execute("SELECT idx, tree, fitness FROM individuals WHERE run_id = ? AND"
+                        " generation = 3 ORDER BY idx", (run_id,)).fetchall()
+    conn.close()
+    return rows
+
+
 @pytest.fixture(scope="module")
 def compared(dqn_db, tmp_path_factory):
     gp_db = tmp_path_factory.mktemp("gp") / "gp.db"
+    assert evolve_seed_1(gp_db, stop_after=1) == 1  # killed after 2 of its 4 generations
     argv = ["sharing", "gp-compare", "--db", str(dqn_db), "--task", "1", "--vision", "3x1",
             "--seeds", str(SEEDS), "--gp-db", str(gp_db), "--json"]
     out = io.StringIO()  # module scope: no capsys
@@ -100,6 +135,14 @@ def test_gp_runs_are_recorded_and_reused(compared, capsys):
     again = run_json(capsys, argv)  # finished runs are read back, not evolved again
     assert len(gp_runs(gp_db)) == 2 * SEEDS
     assert [r["scores"] for r in again["rows"]] == [r["scores"] for r in out["rows"]]
+
+
+def test_an_interrupted_run_is_resumed_as_if_never_stopped(compared, tmp_path):
+    _, gp_db, _ = compared
+    run = next(r for r in gp_runs(gp_db) if r["run_id"] == 1)
+    assert run["status"] == "finished" and run["generations"] == 4 and run["seed"] == 1
+    reference = tmp_path / "reference.db"
+    assert last_generation(gp_db, 1) == last_generation(reference, evolve_seed_1(reference))
 
 
 def test_held_out_episodes_were_never_met_in_evolution(compared):
