@@ -221,7 +221,8 @@ def test_a_worker_killed_mid_chunk_is_recorded_and_the_study_resumes(smoke, tmp_
         workers = _children(proc.pid)
         time.sleep(0.05)
     assert workers
-    time.sleep(8)  # into its first chunk (importing JAX and compiling take longer than this)
+    # at once: the worker exists once the first chunk is submitted, and dies before it can end
+    # it (a worker starting up imports JAX, which takes longer than this loop)
     for pid in workers:
         os.kill(pid, signal.SIGKILL)
     out, _ = proc.communicate(timeout=120)
