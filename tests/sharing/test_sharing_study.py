@@ -125,6 +125,9 @@ def test_a_killed_study_resumes_to_the_uninterrupted_result_and_its_workers_die(
     assert chunks(db) == chunks(smoke)
     assert main([*SMOKE, "--db", str(db)]) == 0  # all done: nothing more is written
     assert len(chunks(db)) == 4
+    assert main([*SMOKE, "--db", str(db), "--seed", "5"]) == 0  # other seeds: other runs
+    seeds = [s for (s,) in sqlite3.connect(db).execute("SELECT seed FROM runs ORDER BY run_id")]
+    assert seeds == [1, 2, 5, 6]
 
 
 def test_an_altered_state_file_is_refused_before_it_is_used(tmp_path, capsys):

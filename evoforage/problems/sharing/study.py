@@ -139,11 +139,13 @@ def labels_of(agent_type: str, window: int, history: int, task: int) -> dict:
             "history": f"H{history}"}
 
 
-def _match_key(config: dict, index: int) -> tuple:
+def _match_key(config: dict, index: int, seed: int) -> tuple:
+    """What makes two runs the same run: the configuration (without ``execution``), the index
+    and the seed (a study rerun with another ``--seed`` adds runs rather than finding them done)."""
     from evoforage.store.db import config_fingerprint
 
     return config_fingerprint({k: v for k, v in config.items()
-                               if k not in ("execution", "index")}), index
+                               if k not in ("execution", "index")}), index, seed
 
 
 def _run_config_object(config: dict):
@@ -198,7 +200,7 @@ def plan_groups(store, plan: StudyPlan) -> tuple[list[Group], int]:
     for run in store.runs():
         config = run.get("config") or {}
         if run["problem"] == "sharing" and config.get("learner") == "dqn":
-            existing[_match_key(config, config.get("index"))] = run
+            existing[_match_key(config, config.get("index"), run["seed"])] = run
     versions = package_versions()
     for name in ("jax", "jaxlib", "optax"):
         versions[name] = _version(name)
@@ -217,7 +219,7 @@ def plan_groups(store, plan: StudyPlan) -> tuple[list[Group], int]:
                 unstarted: list[tuple[int, int]] = []
                 for index in range(plan.runs):
                     seed = plan.seed + index
-                    run = existing.get(_match_key(config, index))
+                    run = existing.get(_match_key(config, index, seed))
                     if run is None:
                         fresh.append((index, seed))
                         continue
@@ -239,6 +241,7 @@ def plan_groups(store, plan: StudyPlan) -> tuple[list[Group], int]:
                     resumed[key].seeds.append(run["seed"])
                     resumed[key].slots.append(checkpoint["slot"])
                 for g in resumed.values():
+                    g.cost *= len(g.run_ids)
                     _check_group_file(g, store)
                     slots = sorted(g.slots)
                     if slots != list(range(len(slots))):
