@@ -198,25 +198,17 @@ def gp_row(name: str, scored: list[dict], budget: dict) -> dict:
 
 
 # --------------------------------------------------------------------------- the comparison
-def parse_dqn_vision(text: str) -> tuple[int, int]:
-    from .study import VISIONS, parse_vision
-
-    n, h = parse_vision(text)
-    if (n, h) not in VISIONS:
-        raise ConfigError("--vision", None, "", f"must be one of the study's settings "
-                          f"{', '.join(f'{a}x{b}' for a, b in VISIONS)}, not {text!r}")
-    return n, h
-
-
 def compare(dqn_db, task: int, vision: str, seeds: int, gp_db, quiet: bool = True) -> dict:
     """The whole comparison (module docs) as one JSON-able dict."""
     from evoforage.analysis.stats import ALPHA, holm, mann_whitney_p
     from evoforage.problems import get_problem
     from evoforage.store.db import RunStore
 
+    from .study import parse_vision
+
     if seeds < 1:
         raise ConfigError("--seeds", None, "", f"must be at least 1, not {seeds}")
-    window, history = parse_dqn_vision(vision)
+    window, history = parse_vision(vision)
     vision = f"{window}x{history}"
     dqn = dqn_block(dqn_db, task, vision)  # every input checked before anything is written
     plugin = get_problem("sharing")

@@ -108,11 +108,14 @@ class StudyPlan:
 
 
 def parse_vision(text: str) -> tuple[int, int]:
-    """``"3x5"`` → (3, 5)."""
+    """``"3x5"`` → (3, 5), one of the thesis's settings (every ``--vision`` flag)."""
     try:
         n, h = (int(x) for x in text.lower().split("x"))
     except ValueError:
         raise ConfigError("--vision", None, "", f"must be NxH (3x1, 3x5, 9x1 or 9x5), not {text!r}") from None
+    if (n, h) not in VISIONS:
+        raise ConfigError("--vision", None, "", f"{n}x{h} is not one of "
+                          + ", ".join(f"{a}x{b}" for a, b in VISIONS))
     return n, h
 
 
