@@ -6,12 +6,14 @@ installed problem; each problem also has its own group, ``evoforage NAME ...`` (
 (``simulate``) are also at the top level.
 
 Exit codes: 0 success, 1 an unexpected error, 2 bad input (a configuration error names the
-file, line and field), 130 interrupted.
+file, line and field), 130 interrupted (Ctrl-C, or SIGTERM from ``kill``, a batch scheduler or a
+timeout: both end the command the same way, recording what it has done).
 """
 
 from __future__ import annotations
 
 import argparse
+import signal
 import sqlite3
 import sys
 from pathlib import Path
@@ -48,10 +50,17 @@ def cmd_evolve(args) -> int:
         exp = plugin.resolve(args.config, options)
         store = RunStore(args.db)  # opened only once the configuration is known to be good
         run_id = create_run(store, plugin, exp)
-    summary = evolve_with_progress(plugin.make_problem(exp), exp.gp, store, run_id,
-                                   exp.executor, seed=exp.seed, resume=args.resume is not None,
-                                   quiet=args.quiet, teams=plugin.has_teams)
-    store.close()
+    try:
+        summary = evolve_with_progress(plugin.make_problem(exp), exp.gp, store, run_id,
+                                       exp.executor, seed=exp.seed,
+                                       resume=args.resume is not None, quiet=args.quiet,
+                                       teams=plugin.has_teams)
+    except KeyboardInterrupt:
+        print(f"interrupted: resume with `evoforage evolve --resume {run_id} --db {args.db}`",
+              file=sys.stderr)
+        return 130
+    finally:
+        store.close()
     print_run_summary(summary, plugin.title(exp), exp.gp.generations, args.json)
     return 0
 
@@ -125,10 +134,16 @@ def cmd_sweep(args) -> int:
         resume = run is not None
         run_id = run["run_id"] if resume else create_run(store, plugin, exp)
         print(f"{label}: {'resuming' if resume else 'starting'} run {run_id}", file=sys.stderr)
-        summary = evolve_with_progress(plugin.make_problem(exp), exp.gp, store, run_id,
-                                       exp.executor, seed=exp.seed, resume=resume,
-                                       quiet=args.quiet, study=(k - 1, len(plan), label),
-                                       teams=plugin.has_teams)
+        try:
+            summary = evolve_with_progress(plugin.make_problem(exp), exp.gp, store, run_id,
+                                           exp.executor, seed=exp.seed, resume=resume,
+                                           quiet=args.quiet, study=(k - 1, len(plan), label),
+                                           teams=plugin.has_teams)
+        except KeyboardInterrupt:
+            store.close()
+            print(f"interrupted: run the same command again to resume the study at run "
+                  f"{run_id}", file=sys.stderr)
+            return 130
         summaries.append(summary.to_dict())
     store.close()
     ids = [s["run_id"] for s in summaries]
@@ -539,10 +554,21 @@ def main(argv: list[str] | None = None) -> int:
 
         os.dup2(os.open(os.devnull, os.O_WRONLY), sys.stdout.fileno())
         return 0
-    except KeyboardInterrupt:
-        print("interrupted: resume with `evoforage evolve --resume RUN_ID`", file=sys.stderr)
+    except KeyboardInterrupt:  # a command that can resume says how in its own message
+        print("interrupted", file=sys.stderr)
         return 130
 
 
-if __name__ == "__main__":
+def _interrupt(signum, frame):
+    raise KeyboardInterrupt
+
+
+def entry() -> None:
+    """The console script: SIGTERM ends a command as Ctrl-C does (its run marked interrupted,
+    its pool shut down, the resume hint printed) instead of leaving its run marked running."""
+    signal.signal(signal.SIGTERM, _interrupt)
     sys.exit(main())
+
+
+if __name__ == "__main__":
+    entry()

@@ -72,6 +72,15 @@ def _watch_parent(parent: int, interval: float = 1.0) -> None:
     threading.Thread(target=watch, daemon=True, name="evoforage-parent-watch").start()
 
 
+def abandon_pool(pool: ProcessPoolExecutor) -> None:
+    """Stop a pool's workers now, mid-task (on Ctrl-C or SIGTERM): ``shutdown`` would wait for
+    their tasks, longer than a scheduler's grace period may be, for results no one records."""
+    # Python 3.14's ProcessPoolExecutor.terminate_workers does this; 3.11 has only the attribute
+    for process in list((getattr(pool, "_processes", None) or {}).values()):
+        process.terminate()
+    pool.shutdown(wait=False, cancel_futures=True)
+
+
 def call_safely(fn: Callable, task) -> tuple[bool, Any]:
     """Run ``fn(task)`` and turn an exception into ``(False, traceback text)``."""
     try:
@@ -103,7 +112,14 @@ class SerialExecutor:
     def __enter__(self):
         return self
 
-    def __exit__(self, *exc):
+    def __exit__(self, exc_type, *exc):
+        if exc_type is KeyboardInterrupt:
+            self.abandon()
+        else:
+            self.close()
+
+    def abandon(self):
+        """Interrupted: stop at once, the tasks in flight discarded."""
         self.close()
 
 
@@ -190,6 +206,11 @@ class ProcessExecutor(SerialExecutor):
         if getattr(pool, "_broken", False):
             self._discard_pool()
         return raised, victims
+
+    def abandon(self):
+        if self._pool is not None:
+            abandon_pool(self._pool)
+            self._pool = None
 
     def _discard_pool(self):
         if self._pool is not None:

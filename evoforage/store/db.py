@@ -216,14 +216,14 @@ class RunStore:
                              finished: bool) -> None:
         """One chunk of steps of a group of learner runs (runs with no trees), atomically:
         ``chunks`` are ``(run_id, chunk, stats, evaluation, checkpoint)``; ``finished``: the
-        runs end with it."""
+        runs end with it. A resumed run is running again; the error of an earlier failed
+        attempt stays, so a finished run still shows that it was once resumed after one."""
         with self._transaction():
             for run_id, chunk, stats, evaluation, checkpoint in chunks:
                 self._insert_generation(run_id, chunk, stats, [], [evaluation], checkpoint,
                                         wall_seconds)
-                if finished:
-                    self.conn.execute("UPDATE runs SET status = 'finished', error = NULL"
-                                      " WHERE run_id = ?", (run_id,))
+                self.conn.execute("UPDATE runs SET status = ?, updated_at = ? WHERE run_id = ?",
+                                  ("finished" if finished else "running", time.time(), run_id))
 
     def _insert_generation(self, run_id, generation, s: GenerationStats, individuals,
                            evaluations, checkpoint, wall_seconds) -> None:

@@ -95,10 +95,13 @@ def _alive(pid: int) -> bool:
         return False
 
 
-def test_a_killed_study_resumes_to_the_uninterrupted_result_and_its_workers_die(smoke, tmp_path):
+@pytest.mark.parametrize("sig, status", [(signal.SIGKILL, "running"), (signal.SIGTERM, "interrupted")],
+                         ids=["SIGKILL", "SIGTERM"])
+def test_a_killed_study_resumes_to_the_uninterrupted_result_and_its_workers_die(smoke, tmp_path,
+                                                                                sig, status):
     db = tmp_path / "killed.db"
     proc = subprocess.Popen([sys.executable, "-m", "evoforage.cli", *SMOKE, "--db", str(db)],
-                            stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+                            stdout=subprocess.DEVNULL, stderr=(tmp_path / "err").open("w"))
     deadline, done = time.time() + 240, 0
     while time.time() < deadline and proc.poll() is None and done < 2:
         if db.exists():
@@ -111,18 +114,24 @@ def test_a_killed_study_resumes_to_the_uninterrupted_result_and_its_workers_die(
     assert done == 2, "the study did not record its first chunk in time"
     workers = _children(proc.pid)
     assert workers
-    os.kill(proc.pid, signal.SIGKILL)
-    proc.wait()
+    os.kill(proc.pid, sig)  # the study's process only: its workers must follow by themselves
+    proc.wait(timeout=60)  # not its stderr's end: a SIGKILLed study's workers hold it a while
+    err = (tmp_path / "err").read_text()
+    if sig == signal.SIGTERM:  # as Ctrl-C: one line, exit 130, the chunk in flight abandoned
+        assert proc.returncode == 130
+        assert err.strip().splitlines() == [f"interrupted: run the same command again to resume "
+                                            f"from the last chunk recorded in {db}"]
     deadline = time.time() + 10
     while time.time() < deadline and any(map(_alive, workers)):
         time.sleep(0.1)
     assert not any(map(_alive, workers)), "workers outlived the killed study"
-    assert [s for (s,) in sqlite3.connect(db).execute("SELECT status FROM runs")] == ["running"] * 2
+    assert [s for (s,) in sqlite3.connect(db).execute("SELECT status FROM runs")] == [status] * 2
 
     assert main([*SMOKE, "--db", str(db)]) == 0
     # the uninterrupted study ran its runs one at a time in one worker; this one both runs in
     # one vmapped group of two workers' pool, stopped and resumed: the same bits
     assert chunks(db) == chunks(smoke)
+    assert [s for (s,) in sqlite3.connect(db).execute("SELECT status FROM runs")] == ["finished"] * 2
     assert main([*SMOKE, "--db", str(db)]) == 0  # all done: nothing more is written
     assert len(chunks(db)) == 4
     assert main([*SMOKE, "--db", str(db), "--seed", "5"]) == 0  # other seeds: other runs
@@ -138,12 +147,19 @@ def test_an_altered_state_file_is_refused_before_it_is_used(tmp_path, capsys):
     deadline = time.time() + 240
     states = tmp_path / "s.db.states"
     while time.time() < deadline and proc.poll() is None:
-        if states.exists() and any(p.suffix == ".npz" for p in states.iterdir()):
-            break
+        # the first chunk's checkpoint is committed (its state file is written before it)
+        try:
+            if sqlite3.connect(db).execute("SELECT COUNT(*) FROM checkpoints"
+                                           " WHERE state != '{}'").fetchone()[0] == 2:
+                break
+        except sqlite3.OperationalError:  # not created yet
+            pass
         time.sleep(0.05)
     proc.kill()
     proc.wait()
-    (state,) = [p for p in states.iterdir() if p.suffix == ".npz"]
+    (name,) = {json.loads(c)["file"] for (c,) in sqlite3.connect(db).execute(
+        "SELECT state FROM checkpoints")}  # the recorded one (the next may be half written)
+    state = states / name
     state.write_bytes(state.read_bytes()[:-10] + b"0123456789")
     assert main(args) == 2
     err = capsys.readouterr().err.strip()

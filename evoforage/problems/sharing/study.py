@@ -416,6 +416,8 @@ def run_study(store, plan: StudyPlan, quiet: bool = False) -> dict:
     from rich.progress import (BarColumn, MofNCompleteColumn, Progress, TextColumn,
                                TimeElapsedColumn, TimeRemainingColumn)
 
+    from evoforage.engine.evaluators import abandon_pool
+
     groups, done_before = plan_groups(store, plan)
     total_runs = done_before + sum(len(g.run_ids) for g in groups)
     total_steps = plan.steps * total_runs
@@ -447,36 +449,43 @@ def run_study(store, plan: StudyPlan, quiet: bool = False) -> dict:
         queue = list(groups)
         running = {}
         broken = False  # a worker died (say, out of memory): the pool takes no more work
-        while (queue and not broken) or running:
-            while queue and not broken and len(running) < plan.workers:
-                group = queue.pop(0)
-                running[submit(group)] = group
-            finished, _ = wait(running, return_when=FIRST_COMPLETED)
-            for future in finished:
-                group = running.pop(future)
-                try:
-                    result = future.result()
-                except Exception as err:  # a failed chunk is recorded and the others go on
-                    broken = broken or isinstance(err, BrokenProcessPool)
-                    message = f"chunk at step {group.step} failed: {type(err).__name__}: {err}"
-                    for run_id in group.run_ids:
-                        store.set_status(run_id, "failed", error=message)
-                    failed.append(f"runs {group.run_ids[0]}..{group.run_ids[-1]}: {message}")
-                    continue
-                _record_chunk(store, group, result)
-                group.chunks += 1
-                progress.advance(steps_bar, (result["step"] - group.step) * len(group.run_ids))
-                old = group.state_file
-                group.step, group.state_file = result["step"], result["file"]
-                group.state_sha256 = result.get("sha256")
-                if old and old != group.state_file:
-                    (states / old).unlink(missing_ok=True)
-                if group.state_file is None:
-                    progress.advance(runs_bar, len(group.run_ids))
-                elif broken:
-                    queue.insert(0, group)
-                else:
+        try:
+            while (queue and not broken) or running:
+                while queue and not broken and len(running) < plan.workers:
+                    group = queue.pop(0)
                     running[submit(group)] = group
+                finished, _ = wait(running, return_when=FIRST_COMPLETED)
+                for future in finished:
+                    group = running.pop(future)
+                    try:
+                        result = future.result()
+                    except Exception as err:  # a failed chunk is recorded and the others go on
+                        broken = broken or isinstance(err, BrokenProcessPool)
+                        message = f"chunk at step {group.step} failed: {type(err).__name__}: {err}"
+                        for run_id in group.run_ids:
+                            store.set_status(run_id, "failed", error=message)
+                        failed.append(f"runs {group.run_ids[0]}..{group.run_ids[-1]}: {message}")
+                        continue
+                    _record_chunk(store, group, result)
+                    group.chunks += 1
+                    progress.advance(steps_bar, (result["step"] - group.step) * len(group.run_ids))
+                    old = group.state_file
+                    group.step, group.state_file = result["step"], result["file"]
+                    group.state_sha256 = result.get("sha256")
+                    if old and old != group.state_file:
+                        (states / old).unlink(missing_ok=True)
+                    if group.state_file is None:
+                        progress.advance(runs_bar, len(group.run_ids))
+                    elif broken:
+                        queue.insert(0, group)
+                    else:
+                        running[submit(group)] = group
+        except KeyboardInterrupt:
+            abandon_pool(pool)  # the chunks in flight: the rerun repeats them from the checkpoint
+            for group in [*running.values(), *queue]:
+                for run_id in group.run_ids:
+                    store.set_status(run_id, "interrupted")
+            raise
     if broken:
         failed.append(f"a worker process died; {len(queue)} groups of runs were not continued")
     return {"runs": total_runs, "runs_before": done_before, "failed": failed,
