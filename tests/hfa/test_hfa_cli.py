@@ -7,7 +7,7 @@ import matplotlib.image as mpimg
 from evoforage.cli import main
 
 
-def test_simulate_json_has_the_simulate_keys_and_time_in_each_state(with_hfa, capsys):
+def test_simulate_json_has_the_simulate_keys_and_time_in_each_state(capsys):
     assert main(["hfa", "simulate", "forager", "3T", "--steps", "300", "--robots", "5",
                  "--json"]) == 0
     out = json.loads(capsys.readouterr().out)
@@ -21,7 +21,7 @@ def test_simulate_json_has_the_simulate_keys_and_time_in_each_state(with_hfa, ca
     assert sum(v for k, v in times.items() if k.startswith("search/")) == times["search"]
 
 
-def test_simulate_refuses_a_morphology_without_the_features(with_hfa, capsys):
+def test_simulate_refuses_a_morphology_without_the_features(capsys):
     assert main(["hfa", "simulate", "forager", "3U", "--steps", "10"]) == 2
     err = capsys.readouterr().err
     assert "forager.yaml:" in err and "CanSee(resource) needs a typed sensor" in err
@@ -29,7 +29,7 @@ def test_simulate_refuses_a_morphology_without_the_features(with_hfa, capsys):
     assert main(["hfa", "simulate", "nosuch", "3T"]) == 2
 
 
-def test_draw_writes_a_png(with_hfa, tmp_path, capsys):
+def test_draw_writes_a_png(tmp_path, capsys):
     out = tmp_path / "forager.png"
     assert main(["hfa", "draw", "forager", "-o", str(out)]) == 0
     assert "forager, wander, goto" in capsys.readouterr().out
@@ -38,20 +38,20 @@ def test_draw_writes_a_png(with_hfa, tmp_path, capsys):
     assert main(["hfa", "draw", "forager", "-o", str(tmp_path / "x.svg")]) == 2
 
 
-def test_simulate_renders_an_episode(with_hfa, tmp_path):
+def test_simulate_renders_an_episode(tmp_path):
     out = tmp_path / "last.png"
     assert main(["hfa", "simulate", "forager_wait", "8T", "--steps", "50", "--robots", "4",
                  "--render", str(out)]) == 0
     assert out.stat().st_size > 10_000
 
 
-def test_every_hfa_flag_has_a_help_line_with_its_default(with_hfa):
+def test_every_hfa_flag_has_a_help_line_with_its_default():
     from tests.test_help import test_every_flag_has_a_help_line_with_its_default as check
 
     check()
 
 
-def test_bench_measures_the_automaton_against_random_trees(with_hfa, capsys):
+def test_bench_measures_the_automaton_against_random_trees(capsys):
     assert main(["bench", "--problem", "hfa", "--steps", "200", "--robots", "10", "--json"]) == 0
     out = json.loads(capsys.readouterr().out)
     assert out["automaton"] == "forager" and out["steps"] == 200
@@ -73,7 +73,7 @@ import pytest  # noqa: E402
     ("start: a\nstates:\n  a:\n    behaviour: Stop\n    transitions:\n      - when Attached: a\n",
      "starts with `if`"),
 ])
-def test_hostile_automaton_files_exit_2(with_hfa, tmp_path, capsys, text, match):
+def test_hostile_automaton_files_exit_2(tmp_path, capsys, text, match):
     path = tmp_path / "bad.yaml"
     path.write_text(text)
     assert main(["hfa", "simulate", str(path), "3T", "--steps", "5"]) == 2
@@ -81,7 +81,7 @@ def test_hostile_automaton_files_exit_2(with_hfa, tmp_path, capsys, text, match)
     assert match in err and "Traceback" not in err and str(path) in err
 
 
-def test_hostile_experiment_file_for_evolve_exits_2(with_hfa, tmp_path, capsys):
+def test_hostile_experiment_file_for_evolve_exits_2(tmp_path, capsys):
     exp = tmp_path / "exp.yaml"
     exp.write_text("morphology: 3T\nautomaton: forager\ncolour: red\n")
     assert main(["evolve", "--problem", "hfa", "--config", str(exp), "--db",
@@ -90,7 +90,7 @@ def test_hostile_experiment_file_for_evolve_exits_2(with_hfa, tmp_path, capsys):
     assert not (tmp_path / "r.db").exists()
 
 
-def test_compare_runs_all_three_with_the_same_evaluations(with_hfa, tmp_path, capsys):
+def test_compare_runs_all_three_with_the_same_evaluations(tmp_path, capsys):
     db = tmp_path / "c.db"
     assert main(["hfa", "compare", "--tasks", "small", "--seeds", "3", "--pop", "4", "--gens",
                  "2", "--steps", "100", "--robots", "5", "--db", str(db), "--json"]) == 0
@@ -103,7 +103,7 @@ def test_compare_runs_all_three_with_the_same_evaluations(with_hfa, tmp_path, ca
     assert "hfa" in report and "foraging" in report
 
 
-def test_generic_bench_takes_the_hfa_problem(with_hfa, capsys):
+def test_generic_bench_takes_the_hfa_problem(capsys):
     assert main(["bench", "--problem", "hfa", "--steps", "100", "--robots", "5", "--json"]) == 0
     out = json.loads(capsys.readouterr().out)
     assert out["automaton"] == "forager" and out["ratio_to_gp"] > 0

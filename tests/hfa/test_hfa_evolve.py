@@ -53,7 +53,7 @@ def test_smoke_evolve_into_a_store(tmp_path):
         summary.best_team_fitness
 
 
-def test_evolve_from_the_command_line(with_hfa, tmp_path, capsys):
+def test_evolve_from_the_command_line(tmp_path, capsys):
     from evoforage.cli import main
 
     db = tmp_path / "runs.db"

@@ -58,7 +58,7 @@ def test_unused_states_are_removed():
     assert auto.state_names == ["near", "far"]
 
 
-def test_demo_learn_simulate_end_to_end(with_hfa, tmp_path, capsys):
+def test_demo_learn_simulate_end_to_end(tmp_path, capsys):
     samples = tmp_path / "samples.json"
     assert main(["hfa", "demo", "forager", "3T", "-o", str(samples), "--steps", "600",
                  "--robots", "8", "--keep", "0.05"]) == 0
@@ -82,7 +82,7 @@ def test_demo_learn_simulate_end_to_end(with_hfa, tmp_path, capsys):
     assert "a/search" in json.loads(capsys.readouterr().out)["time_in_state"]
 
 
-def test_bad_samples_are_refused(with_hfa, tmp_path, capsys):
+def test_bad_samples_are_refused(tmp_path, capsys):
     bad = tmp_path / "bad.json"
     bad.write_text("{not json")
     assert main(["hfa", "learn", str(bad), "-o", str(tmp_path / "x.yaml")]) == 2
@@ -108,7 +108,7 @@ def test_the_gp_learner_fits_the_known_rule():
             assert got == (2 if attached else (1 if d > 0.5 else 0)), (d, attached)
 
 
-def test_learn_with_gp_from_the_command_line(with_hfa, tmp_path, capsys):
+def test_learn_with_gp_from_the_command_line(tmp_path, capsys):
     samples = tmp_path / "s.json"
     samples.write_text(json.dumps(known_samples(60)))
     out = tmp_path / "gp.yaml"
@@ -119,7 +119,7 @@ def test_learn_with_gp_from_the_command_line(with_hfa, tmp_path, capsys):
     assert automaton_from_text(out.read_text(), "gp").state_names[0] == "near"
 
 
-def test_demo_noise_sends_switches_to_wrong_states(with_hfa, tmp_path):
+def test_demo_noise_sends_switches_to_wrong_states(tmp_path):
     """The forager's search state only ever switches to approach: with noise 1 every switch
     from search goes elsewhere (grab or release), with noise 0 none does."""
     counts = {}

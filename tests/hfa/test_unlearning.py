@@ -149,7 +149,7 @@ def test_a_repetition_is_deterministic_by_seed():
         assert 0 <= a["removals"][column]["removed_noise"] <= a["removals"][column]["removed"]
 
 
-def test_unlearn_table_from_the_command_line(with_hfa, capsys):
+def test_unlearn_table_from_the_command_line(capsys):
     assert main(["hfa", "unlearn-table", "--seeds", "2", "--noise", "0.5", "--steps", "200",
                  "--robots", "5", "--episodes", "1", "--fitness-episodes", "1", "--json"]) == 0
     out = json.loads(capsys.readouterr().out)
@@ -162,7 +162,7 @@ def test_unlearn_table_from_the_command_line(with_hfa, capsys):
     assert "| 0.5 accuracy |" in text and "| 0.5 team fitness |" in text
 
 
-def test_unlearn_table_refuses_bad_input_with_one_line(with_hfa, tmp_path, capsys):
+def test_unlearn_table_refuses_bad_input_with_one_line(tmp_path, capsys):
     two = tmp_path / "two.yaml"
     two.write_text("start: a\nstates:\n  a:\n    behaviour: Stop\n    transitions:\n"
                    "      - if TimeInState >= 3: b\n  b:\n    behaviour: Forward\n")
@@ -174,7 +174,7 @@ def test_unlearn_table_refuses_bad_input_with_one_line(with_hfa, tmp_path, capsy
         assert len(err.strip().splitlines()) == 1 and "Traceback" not in err, (argv, err)
 
 
-def test_learn_with_unlearning_from_the_command_line(with_hfa, tmp_path, capsys):
+def test_learn_with_unlearning_from_the_command_line(tmp_path, capsys):
     samples = tmp_path / "noisy.json"
     assert main(["hfa", "demo", "forager", "3T", "-o", str(samples), "--steps", "300",
                  "--robots", "6", "--noise", "0.5", "--keep", "0.05"]) == 0

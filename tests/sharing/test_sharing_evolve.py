@@ -53,7 +53,7 @@ def test_fitness_is_the_mean_reward_per_agent_step():
     assert res["collisions"][0] > 0  # always up: into the top wall sooner or later
 
 
-def test_scored_steps_score_the_end_of_each_episode(with_sharing, tmp_path, capsys):
+def test_scored_steps_score_the_end_of_each_episode(tmp_path, capsys):
     res = run_trees([GOAL_SEEKER_TREE, RANDOM_TREE], task=1, window=3, history=1, steps=60,
                     episodes=2, seed=4, scored_steps=20)
     moves = 2 * 20 * 4
@@ -85,7 +85,7 @@ def smoke(db, *extra):
             "--db", db, "--quiet", "--json", *extra]
 
 
-def test_smoke_evolve_into_the_store_report_show_replay(with_sharing, tmp_path, capsys):
+def test_smoke_evolve_into_the_store_report_show_replay(tmp_path, capsys):
     db = str(tmp_path / "sharing.db")
     assert run_cli(smoke(db, "--task", "2")) == 0
     out = json.loads(capsys.readouterr().out)
@@ -114,7 +114,7 @@ def test_smoke_evolve_into_the_store_report_show_replay(with_sharing, tmp_path, 
     assert again["replayed_fitness"] == again["recorded_fitness"] == out["best_individual_fitness"]
 
 
-def test_bad_task_is_one_line_and_exit_2(with_sharing, tmp_path, capsys):
+def test_bad_task_is_one_line_and_exit_2(tmp_path, capsys):
     db = tmp_path / "bad.db"
     assert run_cli(smoke(str(db), "--task", "4")) == 2
     err = capsys.readouterr().err
@@ -128,7 +128,7 @@ def test_bad_task_is_one_line_and_exit_2(with_sharing, tmp_path, capsys):
     assert not db.exists()
 
 
-def test_without_jax_evolve_is_one_line_and_exit_2_show_still_works(with_sharing, tmp_path,
+def test_without_jax_evolve_is_one_line_and_exit_2_show_still_works(tmp_path,
                                                                      capsys, monkeypatch):
     db = tmp_path / "nojax.db"
     assert run_cli(smoke(str(db), "--gens", "1")) == 0
@@ -144,14 +144,14 @@ def test_without_jax_evolve_is_one_line_and_exit_2_show_still_works(with_sharing
     assert "best individual" in capsys.readouterr().out
 
 
-def evoforage(site, *args, check=True, **kw):
-    env = {**os.environ, "PYTHONPATH": os.pathsep.join([str(site), str(REPO)])}
+def evoforage(*args, check=True, **kw):
+    env = {**os.environ, "PYTHONPATH": str(REPO)}
     return subprocess.run([sys.executable, "-m", "evoforage.cli", *args], env=env, text=True,
                           capture_output=True, check=check, **kw)
 
 
-def test_help_works_without_jax(sharing_site):
-    env = {**os.environ, "PYTHONPATH": os.pathsep.join([str(sharing_site), str(REPO)])}
+def test_help_works_without_jax():
+    env = {**os.environ, "PYTHONPATH": os.pathsep.join([str(), str(REPO)])}
     code = ("import sys; sys.modules['jax'] = None; from evoforage.cli import main; "
             "sys.exit(main(sys.argv[1:]))")
     for args in (["--help"], ["evolve", "--problem", "sharing", "--help"]):
@@ -162,24 +162,24 @@ def test_help_works_without_jax(sharing_site):
     assert "--episodes" in proc.stdout
 
 
-def test_resume_after_kill_matches_the_uninterrupted_run(sharing_site, tmp_path):
+def test_resume_after_kill_matches_the_uninterrupted_run(tmp_path):
     args = ["evolve", "--problem", "sharing", "--preset", "smoke", "--gens", "5", "--pop", "8",
             "--executor", "serial", "--seed", "3", "--quiet"]
     killed, full = tmp_path / "killed.db", tmp_path / "full.db"
-    env = {**os.environ, "PYTHONPATH": os.pathsep.join([str(sharing_site), str(REPO)])}
+    env = {**os.environ, "PYTHONPATH": os.pathsep.join([str(), str(REPO)])}
     kill_after_generations(args, killed, 2, env=env)
     done, status = sqlite3.connect(killed).execute(
         "SELECT generations_done, status FROM runs").fetchone()
     assert 2 <= done < 5 and status == "running"
-    evoforage(sharing_site, "evolve", "--resume", "1", "--db", str(killed), "--quiet")
-    evoforage(sharing_site, *args, "--db", str(full))
+    evoforage("evolve", "--resume", "1", "--db", str(killed), "--quiet")
+    evoforage(*args, "--db", str(full))
     query = "SELECT generation, idx, tree, fitness FROM individuals ORDER BY generation, idx"
     resumed = sqlite3.connect(killed).execute(query).fetchall()
     assert len(resumed) == 5 * 8
     assert resumed == sqlite3.connect(full).execute(query).fetchall()
 
 
-def test_bench_counts_the_environment_steps_of_a_generation(with_sharing, capsys):
+def test_bench_counts_the_environment_steps_of_a_generation(capsys):
     assert run_cli(["bench", "--problem", "sharing", "--preset", "smoke", "--json"]) == 0
     out = json.loads(capsys.readouterr().out)
     assert out["env_steps_per_evaluation"] == 2 * 40
@@ -199,7 +199,7 @@ def test_study_projection_is_the_study_s_agent_steps_over_the_rate():
         5 * 3 * 2 * 2000 * 4 / 10_000 / 3600)
 
 
-def test_bench_learners_times_each_vision_and_projects_the_study(with_sharing, capsys):
+def test_bench_learners_times_each_vision_and_projects_the_study(capsys):
     assert run_cli(["bench", "--problem", "sharing", "--learners", "--vision", "3x1",
                     "--groups", "1", "--steps", "100", "--json"]) == 0
     out = json.loads(capsys.readouterr().out)
