@@ -82,3 +82,23 @@ def test_runs_of_one_configuration_under_two_settings_are_refused():
     other = SETTING.replace('"batch_size": 8', '"batch_size": 32')
     with pytest.raises(StoreError, match="under two settings"):
         _check_settings([run("PS-None", 0.1), run("PS-None", 0.1, seed=1, setting=other)], "x.db")
+
+
+def test_the_curves_of_a_study_still_running_mark_its_empty_panels():
+    import matplotlib
+
+    matplotlib.use("Agg")
+    from evoforage.problems.sharing.results import plot_curves
+
+    # task 2 has finished runs at 3x1 only; its 9x5 panel is empty, task 1's is not
+    runs = [*study(THESIS_LIKE, n=3),
+            *[run("PS-None", 0.9, window=9, history=5, seed=i) for i in range(2)],
+            *[run("PS-None", 0.2, task=2, seed=i) for i in range(2)]]
+    fig = plot_curves(runs)
+    panels = {ax.get_title(): ax for ax in fig.axes}
+    assert set(panels) == {"task 1, 3 x 3 x 1", "task 1, 9 x 9 x 5", "task 2, 3 x 3 x 1",
+                           "task 2, 9 x 9 x 5"}
+    empty = panels["task 2, 9 x 9 x 5"]
+    assert [t.get_text() for t in empty.texts] == ["no finished runs yet"] and not empty.lines
+    assert [line.get_label() for line in panels["task 1, 9 x 9 x 5"].lines] == ["PS-None (2 runs)"]
+    assert len(panels["task 1, 3 x 3 x 1"].lines) == 5

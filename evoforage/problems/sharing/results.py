@@ -288,6 +288,15 @@ def plot_curves(runs: list[LearnerRun]):
     for i, task in enumerate(tasks):
         for j, vision in enumerate(visions):
             ax = axes[i][j]
+            n, h = vision.split("x")
+            ax.set_title(f"task {task}, {n} x {n} x {h}", fontsize=10)
+            if not any(configs.get((task, vision, ty)) for ty in AGENT_TYPE_NAMES):
+                # a study still running: say so rather than draw empty axes
+                ax.text(0.5, 0.5, "no finished runs yet", ha="center", va="center",
+                        transform=ax.transAxes, color="grey")
+                ax.set_xticks([])
+                ax.set_yticks([])
+                continue
             for ty in AGENT_TYPE_NAMES:
                 group = configs.get((task, vision, ty))
                 if not group:
@@ -299,8 +308,6 @@ def plot_curves(runs: list[LearnerRun]):
                         label=f"{ty} ({len(group)} runs)")
                 lo, hi = np.percentile(curves[:, keep], [25, 75], axis=0)
                 ax.fill_between(steps[keep], lo, hi, color=COLOURS[ty], alpha=0.12, lw=0)
-            n, h = vision.split("x")
-            ax.set_title(f"task {task}, {n} x {n} x {h}", fontsize=10)
             _step_axis(ax)
             ax.set_ylabel("moving-average reward (200 steps)")
             ax.grid(alpha=0.3)
