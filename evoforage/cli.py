@@ -92,30 +92,14 @@ def add_evolve_arguments(parser: argparse.ArgumentParser, plugin) -> None:
 
 
 # ---------------------------------------------------------------------------- sweep
-def _load_study(path: str):
-    """``(plugin, name, experiments)`` of a study file, its whole grid validated."""
-    from evoforage.config import load_yaml
-    from evoforage.problems import get_problem
-
-    loaded = load_yaml(path)
-    if not isinstance(loaded.data, dict):
-        raise ConfigError(loaded.source, 1, "", "a study file must be a mapping")
-    problem_name = loaded.data.get("problem", DEFAULT_PROBLEM)
-    if not isinstance(problem_name, str):
-        raise ConfigError(loaded.source, loaded.line_of(("problem",)), "problem",
-                          "expected a problem name")
-    plugin = get_problem(problem_name)
-    name, experiments = plugin.load_study(loaded)
-    return plugin, name, experiments
-
-
 def cmd_sweep(args) -> int:
-    from evoforage.analysis.data import by_large_task, open_db, study_table
     from evoforage.driver import create_run, summarise_run, sweep_plan
+    from evoforage.problems import load_study_file
     from evoforage.progress import evolve_with_progress, print_json
     from evoforage.store.db import RunStore
 
-    plugin, name, experiments = _load_study(args.study)  # the whole grid is validated first
+    # the whole grid is validated first
+    plugin, name, experiments = load_study_file(args.study, DEFAULT_PROBLEM)
     if args.db is None:  # a study's own database: its runs never mix with other runs
         args.db = str(Path(DEFAULT_DB).parent / f"{_file_name(name)}.db")
     store = RunStore(args.db)
@@ -147,16 +131,7 @@ def cmd_sweep(args) -> int:
         summaries.append(summary.to_dict())
     store.close()
     ids = [s["run_id"] for s in summaries]
-    if plugin.name == "foraging":
-        table = by_large_task(study_table(open_db(args.db), ids)).to_dict(orient="records")
-    else:  # every other problem: the mean and std of each configuration over its seeds
-        from evoforage.analysis.report import group_rows, report_rows
-
-        with RunStore(args.db, read_only=True) as reader:
-            rows, _ = report_rows(reader)
-        table = [{**g["labels"], "runs": g["runs"], "mean": g["individual_mean"],
-                  "std": g["individual_std"]}
-                 for g in group_rows([r for r in rows if r["run_id"] in ids])]
+    table = plugin.study_table(args.db, ids)
     if args.json:
         print_json({"study": name, "runs": summaries, "table": table})
     else:
@@ -168,77 +143,11 @@ def cmd_sweep(args) -> int:
 
 
 # ---------------------------------------------------------------------------- report / show
-def _report_cost(args) -> int:
-    from evoforage.analysis.data import open_db
-    from evoforage.problems.foraging.cost import measure, project
-    from evoforage.progress import print_json
-
-    plugin, name, experiments = _load_study(args.cost)
-    if plugin.name != "foraging":
-        raise ConfigError(args.cost, None, "problem", "--cost projects foraging studies only")
-    try:
-        measured = measure(open_db(args.db), args.run)
-    except ValueError as err:
-        raise ConfigError(args.db, None, "", str(err)) from None
-    projections = [project(measured, experiments, w) for w in args.cost_workers or [2, 64]]
-    if args.json:
-        print_json({"measured": measured.to_dict(), "study": name, "projected": projections})
-        return 0
-    m = measured
-    print(f"measured in {args.db}{' (the runs given)' if args.run else ''}: {m.runs} runs, {m.evaluations:,} evaluations, "
-          f"{m.world_steps:,} world steps in {m.wall_seconds / 60:.1f} min of wall time: "
-          f"{1e6 * m.seconds_per_step:.1f} µs a world step on one worker, everything included")
-    first = projections[0]
-    print(f"projected {args.cost} ({name}: {first['runs']} runs, {first['evaluations']:,} "
-          f"evaluations), one run after another:")
-    for p in projections:
-        print(f"  {p['workers']:>4} workers: {p['hours']:8.1f} h")
-    if first["tasks_at_full_length"]:
-        print(f"  (episodes of {', '.join(first['tasks_at_full_length'])} taken at full length: "
-              f"the database never ran that task)")
-    return 0
-
-
 def cmd_report(args) -> int:
     from evoforage.analysis.report import group_rows, report_rows
     from evoforage.progress import fmt, print_json
     from evoforage.store.db import RunStore
 
-    for flag in ("claims", "cost"):
-        if getattr(args, flag) and not args.study:
-            raise ConfigError(f"--{flag}", None, "", f"--{flag} goes with --study")
-    if args.run and not args.cost:
-        raise ConfigError("--run", None, "", "--run goes with --study --cost")
-    if args.study and args.cost:
-        return _report_cost(args)
-    if args.study and args.claims:
-        from evoforage.analysis.data import generations, open_db
-        from evoforage.problems.foraging.claims import check_claims, format_claims, last_generation
-
-        last = last_generation(generations(open_db(args.db)))
-        mixed = last.groupby(["morphology", "task"]).configuration.nunique()
-        if (mixed > 1).any():
-            first = mixed[mixed > 1].index[0]
-            raise ConfigError("--claims", None, "", f"{args.db} holds runs of several "
-                              f"configurations of {first[0]} {first[1]}; check claims on one "
-                              f"study's database")
-        claims = check_claims(last)
-        if args.json:
-            print_json([c.to_dict() for c in claims])
-        else:
-            print(format_claims(claims))
-        return 0
-    if args.study:
-        from evoforage.analysis.data import by_large_task, open_db, study_table
-
-        table = by_large_task(study_table(open_db(args.db)))
-        if args.json:
-            print_json(table.to_dict(orient="records"))
-        else:
-            print("max fitness at the last generation, mean ± std over seeds "
-                  "(morphologies sorted by the large task's team fitness)")
-            print(table.to_string(index=False, float_format=lambda x: f"{x:.2f}"))
-        return 0
     with RunStore(args.db, read_only=True) as store:
         rows, damaged = report_rows(store)
     for line in damaged:
@@ -396,6 +305,21 @@ class OneLineParser(argparse.ArgumentParser):
         self.exit(2, f"error: {self.prog}: {message} (see {self.prog} --help)\n")
 
 
+# the foraging study's modes of `report`, now its own commands (`evoforage foraging --help`)
+MOVED_REPORT_FLAGS = {"--study": "evoforage foraging table",
+                      "--claims": "evoforage foraging table --claims",
+                      "--cost": "evoforage foraging cost STUDY.yaml",
+                      "--cost-workers": "evoforage foraging cost STUDY.yaml --workers N",
+                      "--run": "evoforage foraging cost STUDY.yaml --run RUN_ID"}
+
+
+class _MovedFlag(argparse.Action):
+    """A flag that has moved to another command: one line naming it, exit 2."""
+
+    def __call__(self, parser, namespace, values, option_string=None):
+        parser.exit(2, f"error: {option_string}: moved to `{MOVED_REPORT_FLAGS[option_string]}`\n")
+
+
 def build_parser(evolve_problem: str = DEFAULT_PROBLEM) -> argparse.ArgumentParser:
     """The whole parser; ``evolve`` and ``bench`` carry ``evolve_problem``'s own flags."""
     from evoforage.problems import ProblemPlugin, available_problems, get_problem
@@ -429,18 +353,8 @@ def build_parser(evolve_problem: str = DEFAULT_PROBLEM) -> argparse.ArgumentPars
                                         "configuration")
     rep.add_argument("--db", default=DEFAULT_DB, help=f"run database (default {DEFAULT_DB})")
     rep.add_argument("--json", action="store_true", help="print the rows as JSON")
-    rep.add_argument("--study", action="store_true",
-                     help="the foraging study's Figure 11/12 as a table: morphology x task")
-    rep.add_argument("--claims", action="store_true",
-                     help="with --study: the report's claims about morphologies, each checked "
-                          "with Mann-Whitney U tests (Holm-corrected)")
-    rep.add_argument("--cost", metavar="STUDY.yaml",
-                     help="with --study: this database's measured cost per world step, and the "
-                          "projected wall time of STUDY.yaml's runs")
-    rep.add_argument("--cost-workers", type=positive_int, action="append", metavar="N",
-                     help="with --cost: project on N workers (repeatable; default 2 and 64)")
-    rep.add_argument("--run", type=positive_int, action="append", metavar="RUN_ID",
-                     help="with --cost: measure these runs only (repeatable; default all)")
+    for flag in MOVED_REPORT_FLAGS:
+        rep.add_argument(flag, nargs="?", action=_MovedFlag, help=argparse.SUPPRESS)
     rep.set_defaults(func=cmd_report)
 
     show = sub.add_parser("show", help="the best individual's trees of a run")
@@ -491,7 +405,7 @@ def build_parser(evolve_problem: str = DEFAULT_PROBLEM) -> argparse.ArgumentPars
             add_evolve_arguments(evolve, plugin)
         plugin.register_commands(group_sub)
         if name == DEFAULT_PROBLEM:  # its own commands keep their top-level names
-            plugin.register_commands(sub)
+            plugin.register_top_level_commands(sub)
     return parser
 
 

@@ -7,6 +7,7 @@ import sys
 
 from evoforage.analysis.data import open_db, study_table
 from evoforage.cli import main
+from tests.cli import run_cli
 
 
 def evolve(db, *extra):
@@ -45,3 +46,17 @@ def test_piped_report_is_plain_and_json_survives_a_closed_pipe(tmp_path, capsys)
     rows = json.loads(subprocess.run([sys.executable, "-m", "evoforage.cli", "report", "--json",
                                       "--db", str(db)], capture_output=True, text=True).stdout)
     assert rows[0]["labels"]["morphology"] == "3U"
+
+
+def test_the_foraging_study_flags_of_report_name_their_new_commands(capsys):
+    for argv, moved in ((["--study"], "--study: moved to `evoforage foraging table`"),
+                        (["--study", "--claims"], "--study: moved to `evoforage foraging table`"),
+                        (["--claims"], "--claims: moved to `evoforage foraging table --claims`"),
+                        (["--cost", "studies/paper.yaml"],
+                         "--cost: moved to `evoforage foraging cost STUDY.yaml`"),
+                        (["--cost-workers", "4"], "--cost-workers: moved to `evoforage foraging "
+                                                  "cost STUDY.yaml --workers N`"),
+                        (["--run", "1"], "--run: moved to `evoforage foraging cost STUDY.yaml "
+                                         "--run RUN_ID`")):
+        assert run_cli(["report", "--db", "none.db", *argv]) == 2
+        assert capsys.readouterr().err == f"error: {moved}\n", argv

@@ -25,10 +25,10 @@ def test_sweep_runs_the_grid_then_skips_and_resumes(tmp_path, capsys):
     assert err.count("skipped") == 3 and "resuming run 3" in err
     assert conn.execute("SELECT COUNT(*) FROM runs").fetchone()[0] == 4
     assert conn.execute("SELECT status FROM runs WHERE run_id=3").fetchone()[0] == "finished"
-    assert main(["report", "--study", "--db", str(db), "--json"]) == 0
+    assert main(["foraging", "table", "--db", str(db), "--json"]) == 0
     rows = json.loads(capsys.readouterr().out)
     assert {(r["morphology"], r["task"], r["runs"]) for r in rows} == {("1U", "small", 2), ("3U", "small", 2)}
-    # the sweep prints the study table in the same order as report --study
+    # the sweep prints the study table in the same order as `foraging table`
     assert main(["sweep", str(study), "--db", str(db), "--quiet", "--json"]) == 0
     assert [(r["morphology"], r["task"]) for r in json.loads(capsys.readouterr().out)["table"]] \
         == [(r["morphology"], r["task"]) for r in rows]

@@ -18,7 +18,8 @@ From the plugin alone the generic commands work for it: ``evoforage evolve --pro
 * :meth:`make_problem`: the engine's problem (see :mod:`evoforage.engine.algorithm`);
 * :meth:`replay`: re-run a run's best recorded evaluation;
 * optionally :meth:`add_arguments` (its own ``evolve`` flags), :meth:`load_study` (its study
-  files) and :meth:`register_commands` (its own subcommands, under ``evoforage NAME``).
+  files), :meth:`study_table` (what ``sweep`` prints at the end) and :meth:`register_commands`
+  (its own subcommands, under ``evoforage NAME``).
 
 README, "Adding a problem", walks through a complete one.
 """
@@ -39,7 +40,7 @@ ENTRY_POINT_GROUP = "evoforage.problems"
 MAX_SEED = 2**63 - 1
 
 __all__ = ["ENTRY_POINT_GROUP", "ExperimentBase", "ProblemPlugin", "available_problems",
-           "get_problem", "merge_settings"]
+           "get_problem", "load_study_file", "merge_settings"]
 
 
 class ExperimentBase(BaseModel):
@@ -193,8 +194,26 @@ class ProblemPlugin:
         """
         return default_study(self, loaded)
 
+    def study_table(self, db_path: str, run_ids: list[int]) -> list[dict]:
+        """What ``sweep`` prints at the end: a row per configuration of the runs ``run_ids``
+        in ``db_path``. The default is each configuration's labels, its runs, and the mean
+        and std of their best individual fitness over the seeds."""
+        from evoforage.analysis.report import group_rows, report_rows
+        from evoforage.store.db import RunStore
+
+        with RunStore(db_path, read_only=True) as reader:
+            rows, _ = report_rows(reader)
+        return [{**g["labels"], "runs": g["runs"], "mean": g["individual_mean"],
+                 "std": g["individual_std"]}
+                for g in group_rows([r for r in rows if r["run_id"] in run_ids])]
+
     def register_commands(self, subparsers) -> None:
         """The problem's own subcommands, under ``evoforage NAME``."""
+
+    def register_top_level_commands(self, subparsers) -> None:
+        """The default problem's commands that are also at the top level (``evoforage
+        simulate``); the default is all of :meth:`register_commands`."""
+        self.register_commands(subparsers)
 
     def add_bench_arguments(self, parser) -> bool:
         """``evoforage bench --problem NAME``: add the flags and set ``func``; ``False``
@@ -257,6 +276,21 @@ def study_seeds(seeds: int | list[int], loaded: LoadedYaml) -> list[int]:
     if any(not 0 <= s <= MAX_SEED for s in seeds):
         raise ConfigError(loaded.source, line, "seeds", f"seeds must be in 0..{MAX_SEED}")
     return list(seeds)
+
+
+def load_study_file(path: str, default_problem: str) -> tuple[ProblemPlugin, str, list]:
+    """``(plugin, name, experiments)`` of a study file (its ``problem:``, or
+    ``default_problem``), its whole grid validated."""
+    loaded = load_yaml(path)
+    if not isinstance(loaded.data, dict):
+        raise ConfigError(loaded.source, 1, "", "a study file must be a mapping")
+    problem_name = loaded.data.get("problem", default_problem)
+    if not isinstance(problem_name, str):
+        raise ConfigError(loaded.source, loaded.line_of(("problem",)), "problem",
+                          "expected a problem name")
+    plugin = get_problem(problem_name)
+    name, experiments = plugin.load_study(loaded)
+    return plugin, name, experiments
 
 
 def default_study(plugin: ProblemPlugin, loaded: LoadedYaml) -> tuple[str, list]:

@@ -85,10 +85,26 @@ def test_claims_from_a_study_database(tmp_path, capsys):
     db = tmp_path / "s.db"
     assert main(["sweep", str(study), "--db", str(db), "--quiet"]) == 0
     capsys.readouterr()
-    assert main(["report", "--study", "--claims", "--db", str(db), "--json"]) == 0
+    assert main(["foraging", "table", "--claims", "--db", str(db), "--json"]) == 0
     claims = json.loads(capsys.readouterr().out)
     assert [c["claim"] for c in claims] == [1, 2, 3, 4, 5]
     # two seeds can decide nothing; claims about absent morphologies have nothing to test
     assert claims[0]["verdict"] == "undecided" and claims[1]["reason"].startswith("the study has")
-    assert main(["report", "--study", "--claims", "--db", str(db)]) == 0
+    assert main(["foraging", "table", "--claims", "--db", str(db)]) == 0
     assert "Holm" in capsys.readouterr().out
+
+
+def test_claims_refuse_a_database_of_several_configurations_of_one_morphology(tmp_path, capsys):
+    db = tmp_path / "m.db"
+    for extra in ((), ("--robots", "5")):  # 3U on small twice, the second with 5 robots
+        assert main(["evolve", "3U", "--task", "small", "--preset", "smoke", "--executor",
+                     "serial", "--gens", "1", "--db", str(db), "--quiet", *extra]) == 0
+    capsys.readouterr()
+    assert main(["foraging", "table", "--claims", "--db", str(db)]) == 2
+    err = capsys.readouterr().err
+    assert err == (f"error: --claims: {db} holds runs of several configurations of 3U small; "
+                   f"check claims on one study's database\n")
+    assert main(["foraging", "table", "--db", str(db)]) == 0  # the table keeps them apart
+    lines = capsys.readouterr().out.splitlines()
+    assert lines[0].startswith("max fitness at the last generation, mean ± std over seeds")
+    assert len(lines) == 4 and "configuration" in lines[1]

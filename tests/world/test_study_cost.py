@@ -72,7 +72,7 @@ def test_projection_counts_rounds_of_a_generation():
         assert p["tasks_at_full_length"] == ["large"]
 
 
-def test_report_cost_from_a_study_database(tmp_path, capsys):
+def test_foraging_cost_from_a_study_database(tmp_path, capsys):
     study = tmp_path / "study.yaml"
     study.write_text("name: tiny\nmorphologies: [3U]\ntasks: [small]\nseeds: 1\n"
                      "preset: smoke\ngp: {generations: 1, population: 10}\nsteps: 200\n"
@@ -81,28 +81,28 @@ def test_report_cost_from_a_study_database(tmp_path, capsys):
     db = tmp_path / "s.db"
     assert main(["sweep", str(study), "--db", str(db), "--quiet"]) == 0
     capsys.readouterr()
-    assert main(["report", "--study", "--db", str(db), "--cost", str(study),
-                 "--cost-workers", "1", "--cost-workers", "4", "--json"]) == 0
+    assert main(["foraging", "cost", str(study), "--db", str(db),
+                 "--workers", "1", "--workers", "4", "--json"]) == 0
     out = json.loads(capsys.readouterr().out)
     assert out["measured"]["runs"] == 1 and out["measured"]["world_steps"] > 0
     one, four = out["projected"]
     assert (one["workers"], four["workers"]) == (1, 4)
     assert 0 < four["hours"] < one["hours"]
-    assert main(["report", "--study", "--db", str(db), "--cost", str(study)]) == 0
+    assert main(["foraging", "cost", str(study), "--db", str(db)]) == 0
     text = capsys.readouterr().out
     assert "µs a world step" in text and "64 workers" in text
-    assert main(["report", "--study", "--db", str(db), "--cost", str(study), "--run", "1",
-                 "--json"]) == 0
+    assert main(["foraging", "cost", str(study), "--db", str(db), "--run", "1", "--json"]) == 0
     assert json.loads(capsys.readouterr().out)["measured"] == out["measured"]
 
 
-def test_cost_needs_study_and_a_foraging_database(tmp_path, capsys):
-    assert main(["report", "--cost", "studies/paper.yaml"]) == 2
-    assert "--cost goes with --study" in capsys.readouterr().err
-    assert main(["report", "--study", "--run", "1"]) == 2
-    assert "--run goes with --study --cost" in capsys.readouterr().err
+def test_cost_needs_a_foraging_study_and_a_foraging_database(tmp_path, capsys):
+    bounty = tmp_path / "b.yaml"
+    bounty.write_text("problem: bounty\nname: b\npreset: smoke\nseeds: 1\n")
+    assert main(["foraging", "cost", str(bounty)]) == 2
+    err = capsys.readouterr().err
+    assert "b.yaml: problem: `foraging cost` projects foraging studies only" in err
     empty = tmp_path / "e.db"
     RunStore(empty).close()
-    assert main(["report", "--study", "--db", str(empty), "--cost", "studies/paper.yaml"]) == 2
+    assert main(["foraging", "cost", "studies/paper.yaml", "--db", str(empty)]) == 2
     err = capsys.readouterr().err
     assert "no finished generation" in err and len(err.strip().splitlines()) == 1

@@ -1,4 +1,6 @@
-"""Foraging's own commands: ``evoforage simulate`` (also ``evoforage foraging simulate``)."""
+"""Foraging's own commands: ``evoforage foraging simulate`` (also ``evoforage simulate``),
+``evoforage foraging table`` (the study's Figures 11 / 12 as a table, ``--claims`` the report's
+claims checked) and ``evoforage foraging cost`` (a study's projected wall time)."""
 
 from __future__ import annotations
 
@@ -105,6 +107,94 @@ def cmd_simulate(args) -> int:
     return 0
 
 
+def cmd_table(args) -> int:
+    from evoforage.analysis.data import by_large_task, generations, open_db, study_table
+    from evoforage.progress import print_json
+
+    if args.claims:
+        from evoforage.problems.foraging.claims import check_claims, format_claims, last_generation
+
+        last = last_generation(generations(open_db(args.db)))
+        mixed = last.groupby(["morphology", "task"]).configuration.nunique()
+        if (mixed > 1).any():
+            first = mixed[mixed > 1].index[0]
+            raise ConfigError("--claims", None, "", f"{args.db} holds runs of several "
+                              f"configurations of {first[0]} {first[1]}; check claims on one "
+                              f"study's database")
+        claims = check_claims(last)
+        if args.json:
+            print_json([c.to_dict() for c in claims])
+        else:
+            print(format_claims(claims))
+        return 0
+    table = by_large_task(study_table(open_db(args.db)))
+    if args.json:
+        print_json(table.to_dict(orient="records"))
+    else:
+        print("max fitness at the last generation, mean ± std over seeds "
+              "(morphologies sorted by the large task's team fitness)")
+        print(table.to_string(index=False, float_format=lambda x: f"{x:.2f}"))
+    return 0
+
+
+def cmd_cost(args) -> int:
+    from evoforage.analysis.data import open_db
+    from evoforage.problems import load_study_file
+    from evoforage.problems.foraging.cost import measure, project
+    from evoforage.progress import print_json
+
+    plugin, name, experiments = load_study_file(args.study, "foraging")
+    if plugin.name != "foraging":
+        raise ConfigError(args.study, None, "problem", "`foraging cost` projects foraging "
+                          "studies only")
+    try:
+        measured = measure(open_db(args.db), args.run)
+    except ValueError as err:
+        raise ConfigError(args.db, None, "", str(err)) from None
+    projections = [project(measured, experiments, w) for w in args.workers or [2, 64]]
+    if args.json:
+        print_json({"measured": measured.to_dict(), "study": name, "projected": projections})
+        return 0
+    m = measured
+    print(f"measured in {args.db}{' (the runs given)' if args.run else ''}: {m.runs} runs, "
+          f"{m.evaluations:,} evaluations, {m.world_steps:,} world steps in "
+          f"{m.wall_seconds / 60:.1f} min of wall time: {1e6 * m.seconds_per_step:.1f} µs a "
+          f"world step on one worker, everything included")
+    first = projections[0]
+    print(f"projected {args.study} ({name}: {first['runs']} runs, {first['evaluations']:,} "
+          f"evaluations), one run after another:")
+    for p in projections:
+        print(f"  {p['workers']:>4} workers: {p['hours']:8.1f} h")
+    if first["tasks_at_full_length"]:
+        print(f"  (episodes of {', '.join(first['tasks_at_full_length'])} taken at full length: "
+              f"the database never ran that task)")
+    return 0
+
+
+def add_table(sub, default_db: str) -> None:
+    t = sub.add_parser("table", help="the foraging study's Figures 11 / 12 as a table: "
+                                     "morphology x task")
+    t.add_argument("--claims", action="store_true",
+                   help="the report's claims about morphologies instead, each checked with "
+                        "Mann-Whitney U tests (Holm-corrected)")
+    t.add_argument("--db", default=default_db, help=f"study database (default {default_db})")
+    t.add_argument("--json", action="store_true", help="print the rows as JSON")
+    t.set_defaults(func=cmd_table)
+
+
+def add_cost(sub, default_db: str) -> None:
+    c = sub.add_parser("cost", help="a study database's measured cost per world step, and the "
+                                    "projected wall time of STUDY.yaml's runs")
+    c.add_argument("study", metavar="STUDY.yaml", help="the foraging study to project")
+    c.add_argument("--workers", type=positive_int, action="append", metavar="N",
+                   help="project on N workers (repeatable; default 2 and 64)")
+    c.add_argument("--run", type=positive_int, action="append", metavar="RUN_ID",
+                   help="measure these runs only (repeatable; default all)")
+    c.add_argument("--db", default=default_db, help=f"study database (default {default_db})")
+    c.add_argument("--json", action="store_true", help="print one JSON object")
+    c.set_defaults(func=cmd_cost)
+
+
 def add_simulate(sub, default_db: str) -> None:
     sim = sub.add_parser("simulate", help="run one foraging episode with a fixed or replayed "
                                           "controller")
@@ -128,6 +218,16 @@ def add_simulate(sub, default_db: str) -> None:
 
 
 def register(subparsers) -> None:
+    """``simulate``, ``table`` and ``cost`` under ``evoforage foraging``."""
+    from evoforage.store import DEFAULT_DB
+
+    add_simulate(subparsers, DEFAULT_DB)
+    add_table(subparsers, DEFAULT_DB)
+    add_cost(subparsers, DEFAULT_DB)
+
+
+def register_top_level(subparsers) -> None:
+    """``evoforage simulate``: the default problem's command kept at the top level."""
     from evoforage.store import DEFAULT_DB
 
     add_simulate(subparsers, DEFAULT_DB)

@@ -75,10 +75,22 @@ class ForagingPlugin(ProblemPlugin):
         add_arguments(parser)
         return True
 
+    def study_table(self, db_path: str, run_ids: list[int]) -> list[dict]:
+        """The study's Figures 11 / 12 (what ``evoforage foraging table`` prints), over the
+        runs ``run_ids``."""
+        from evoforage.analysis.data import by_large_task, open_db, study_table
+
+        return by_large_task(study_table(open_db(db_path), run_ids)).to_dict(orient="records")
+
     def register_commands(self, subparsers) -> None:
         from evoforage.problems.foraging.cli import register
 
         register(subparsers)
+
+    def register_top_level_commands(self, subparsers) -> None:
+        from evoforage.problems.foraging.cli import register_top_level
+
+        register_top_level(subparsers)
 
 
 def add_team_arguments(parser, composition: str) -> None:
