@@ -1,5 +1,5 @@
-"""`report` pools only runs of one configuration, reads well when piped, and survives a
-closed pipe."""
+"""`report` pools only runs of one configuration, reads well when piped, survives a
+closed pipe, and names the new command of each foraging study flag it had."""
 
 import json
 import subprocess

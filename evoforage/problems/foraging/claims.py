@@ -24,7 +24,7 @@ The claims (the report, section 5.1, and its Figures 11 and 12):
 
 Usage::
 
-    rows = check_claims(last_generation_frame)      # or `evoforage report --study --claims`
+    rows = check_claims(last_generation_frame)      # or `evoforage foraging table --claims`
 """
 
 from __future__ import annotations

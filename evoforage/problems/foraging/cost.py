@@ -18,7 +18,7 @@ seconds an evaluation) nor runs overlapping (a sweep runs its runs one after ano
 
 Usage::
 
-    measured = measure(conn)                       # or `evoforage report --study --cost STUDY`
+    measured = measure(conn)                       # or `evoforage foraging cost STUDY`
     projected = project(measured, experiments, workers=64)
 """
 
