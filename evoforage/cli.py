@@ -2,8 +2,8 @@
 
 The generic commands (evolve, sweep, report, show, replay, plot, bench) work for every
 installed problem; each problem also has its own group, ``evoforage NAME ...`` (its
-``evolve`` and its own commands). Foraging is the default problem, and its own commands
-(``simulate``) are also at the top level.
+``evolve`` and its own commands, e.g. ``evoforage foraging table``). Foraging is the default
+problem, and its ``simulate`` is also at the top level.
 
 Exit codes: 0 success, 1 an unexpected error, 2 bad input (a configuration error names the
 file, line and field), 130 interrupted (Ctrl-C, or SIGTERM from ``kill``, a batch scheduler or a

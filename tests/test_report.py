@@ -60,3 +60,17 @@ def test_the_foraging_study_flags_of_report_name_their_new_commands(capsys):
                                          "--run RUN_ID`")):
         assert run_cli(["report", "--db", "none.db", *argv]) == 2
         assert capsys.readouterr().err == f"error: {moved}\n", argv
+
+
+def test_only_simulate_of_foraging_s_commands_is_also_at_the_top_level():
+    import argparse
+
+    from evoforage.cli import build_parser
+
+    def choices(parser):
+        return next(a for a in parser._actions
+                    if isinstance(a, argparse._SubParsersAction)).choices
+
+    top = choices(build_parser())
+    assert "simulate" in top and not {"table", "cost"} & set(top)
+    assert {"evolve", "simulate", "table", "cost"} <= set(choices(top["foraging"]))
