@@ -70,3 +70,37 @@ def test_study_seeds_and_presets_are_checked(tmp_path, capsys):
         err = capsys.readouterr().err
         assert fragment in err and "Traceback" not in err, err
     assert not (tmp_path / "s.db").exists()
+
+
+def test_a_sweep_stopped_by_sigterm_says_how_to_resume_and_resumes(tmp_path, capsys):
+    import os
+    import signal
+    import subprocess
+    import sys
+    import time
+
+    study, db = write_study(tmp_path), tmp_path / "s.db"
+    study.write_text(study.read_text().replace("generations: 2", "generations: 6"))
+    with (tmp_path / "err").open("w") as err:
+        proc = subprocess.Popen([sys.executable, "-m", "evoforage.cli", "sweep", str(study),
+                                 "--db", str(db), "--quiet"], stdout=subprocess.DEVNULL,
+                                stderr=err)
+        deadline, done = time.time() + 120, 0
+        while time.time() < deadline and proc.poll() is None and not done:
+            try:
+                done = sqlite3.connect(db).execute("SELECT MAX(generations_done) FROM runs"
+                                                   ).fetchone()[0] or 0
+            except sqlite3.OperationalError:  # not created yet
+                pass
+            time.sleep(0.05)
+        assert done, "the sweep recorded no generation in time"
+        os.kill(proc.pid, signal.SIGTERM)
+        assert proc.wait(timeout=60) == 130
+    lines = (tmp_path / "err").read_text().strip().splitlines()
+    assert lines[-1] == "interrupted: run the same command again to resume the study at run 1"
+    conn = sqlite3.connect(db)
+    assert conn.execute("SELECT run_id, status FROM runs").fetchall() == [(1, "interrupted")]
+    assert main(["sweep", str(study), "--db", str(db), "--quiet"]) == 0
+    assert "resuming run 1" in capsys.readouterr().err
+    assert conn.execute("SELECT status, generations_done FROM runs").fetchall() == \
+        [("finished", 6)] * 4
