@@ -251,3 +251,22 @@ def test_a_worker_killed_mid_chunk_is_recorded_and_the_study_resumes(smoke, tmp_
         "SELECT status, error FROM runs")] == [("failed", True)] * 2
     assert main([*SMOKE, "--db", str(db)]) == 0
     assert chunks(db) == chunks(smoke)
+
+
+def test_two_workers_do_not_start_the_same_program_at_once():
+    from evoforage.problems.sharing.study import Group, take_group
+
+    def group(task, runs):
+        return Group({"task": task, "window": 9}, list(runs), list(runs))
+
+    x1, x2, y1, x_small = group(1, [1, 2]), group(1, [3, 4]), group(2, [5, 6]), group(1, [7])
+    queue = [x1, x2, y1, x_small]
+    assert take_group(queue, set()) is x1
+    # x1 is compiling: the next worker skips x2 (the same program) for y1
+    assert take_group(queue, {x1.program}) is y1
+    # a group of another size is another program, compiled apart
+    assert x_small.program != x1.program
+    assert take_group(queue, {x1.program, y1.program}) is x_small
+    # when every program left is compiling, the largest-cost-first order stands
+    assert take_group(queue, {x1.program}) is x2
+    assert queue == []

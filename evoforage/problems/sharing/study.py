@@ -26,7 +26,8 @@ run's file is deleted.
 The process layout (measured, see README "Memory sharing"): ``workers`` processes (default: one
 per core), each pinned to one core with XLA single-threaded, each running whole groups of
 ``group`` vmapped runs, a group sized by the input size D (:func:`default_group_size`). Groups
-are taken largest cost first so the last ones to finish are short.
+are taken largest cost first so the last ones to finish are short, but two workers do not start
+the same program at once (:func:`take_group`).
 
 Importing this module needs no JAX (the worker sets XLA's flags before JAX loads).
 """
@@ -34,6 +35,7 @@ Importing this module needs no JAX (the worker sets XLA's flags before JAX loads
 from __future__ import annotations
 
 import hashlib
+import json
 import math
 import os
 import time
@@ -179,6 +181,23 @@ class Group:
     @property
     def name(self) -> str:
         return f"group-{self.run_ids[0]}"
+
+    @property
+    def program(self) -> tuple[str, int]:
+        """What XLA compiles for the group: its configuration at its vmapped size."""
+        return json.dumps(self.config, sort_keys=True), len(self.run_ids)
+
+
+def take_group(queue: list[Group], compiling: set) -> Group:
+    """The next group to start: the first of ``queue`` whose program no worker is compiling
+    now. Two workers that start the same configuration together would both compile it cold
+    (20–30 s each at N = 9); this way one compiles it into JAX's persistent cache and the
+    other, reaching it later, loads it. Deferring a group by one chunk barely changes the
+    largest-cost-first order."""
+    for i, group in enumerate(queue):
+        if group.program not in compiling:
+            return queue.pop(i)
+    return queue.pop(0)
 
 
 def _states_dir(db_path: Path) -> Path:
@@ -448,17 +467,23 @@ def run_study(store, plan: StudyPlan, quiet: bool = False) -> dict:
 
         queue = list(groups)
         running = {}
+        compiled: set = set()   # programs that have finished a chunk in this study
+        compiling: set = set()  # programs whose first chunk is in flight
         broken = False  # a worker died (say, out of memory): the pool takes no more work
         try:
             while (queue and not broken) or running:
                 while queue and not broken and len(running) < plan.workers:
-                    group = queue.pop(0)
+                    group = take_group(queue, compiling)
+                    if group.program not in compiled:
+                        compiling.add(group.program)
                     running[submit(group)] = group
                 finished, _ = wait(running, return_when=FIRST_COMPLETED)
                 for future in finished:
                     group = running.pop(future)
+                    compiling.discard(group.program)
                     try:
                         result = future.result()
+                        compiled.add(group.program)
                     except Exception as err:  # a failed chunk is recorded and the others go on
                         broken = broken or isinstance(err, BrokenProcessPool)
                         message = f"chunk at step {group.step} failed: {type(err).__name__}: {err}"
