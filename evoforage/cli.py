@@ -313,6 +313,16 @@ MOVED_REPORT_FLAGS = {"--study": "evoforage foraging table",
                       "--run": "evoforage foraging cost STUDY.yaml --run RUN_ID"}
 
 
+MOVED_PLOT_KINDS = {"study": "evoforage foraging plot study"}
+
+
+def _plot_kind(text: str) -> str:
+    """A kind of `plot`; one that has moved to a problem's own command names it."""
+    if text in MOVED_PLOT_KINDS:
+        raise argparse.ArgumentTypeError(f"plot {text}: moved to `{MOVED_PLOT_KINDS[text]}`")
+    return text
+
+
 class _MovedFlag(argparse.Action):
     """A flag that has moved to another command: one line naming it, exit 2."""
 
@@ -370,7 +380,7 @@ def build_parser(evolve_problem: str = DEFAULT_PROBLEM) -> argparse.ArgumentPars
     replay.set_defaults(func=cmd_replay)
 
     plot = sub.add_parser("plot", help="plots over a run database")
-    plot.add_argument("kind", choices=["fitness", "cooperation", "study", "size", "tree"])
+    plot.add_argument("kind", type=_plot_kind, choices=["fitness", "cooperation", "size", "tree"])
     plot.add_argument("--db", default=DEFAULT_DB, help=f"run database (default {DEFAULT_DB})")
     plot.add_argument("--run", type=int, action="append", metavar="RUN_ID",
                       help="limit to these runs (repeatable); `tree` takes one")

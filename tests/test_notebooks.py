@@ -36,9 +36,9 @@ def test_notebook_executes(path, smoke_db, monkeypatch):
                             resources={"metadata": {"path": str(path.parent)}}).execute()
     errors = [o for c in book.cells for o in c.get("outputs", []) if o.output_type == "error"]
     assert not errors
-    # every cell that draws shows its figure (a backend chosen at import once hid them all)
-    drawing = [c for c in book.cells if c.cell_type == "code" and "plots." in c.source
-               and "data." not in c.source]
+    # every cell that draws (its figure's repr silenced by the closing `;`) shows its figure
+    # (a backend chosen at import once hid them all)
+    drawing = [c for c in book.cells if c.cell_type == "code" and c.source.rstrip().endswith(");")]
     assert drawing
     for cell in drawing:
         images = [o for o in cell.outputs if "image/png" in o.get("data", {})]

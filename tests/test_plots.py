@@ -19,7 +19,9 @@ from evoforage.analysis import plots
 from evoforage.analysis.data import open_db
 from evoforage.cli import main
 from evoforage.engine.records import EvaluationRecord, GenerationStats
+from evoforage.problems.foraging.results import study_bars
 from evoforage.store.db import RunStore
+from tests.cli import run_cli
 
 DPI = 110  # what `evoforage plot` writes at
 
@@ -41,7 +43,9 @@ def smoke_db(tmp_path_factory):
 def test_plot_kinds_write_nontrivial_pngs(smoke_db, tmp_path, kind, capsys):
     out = tmp_path / f"{kind}.png"
     extra = ["--run", "1"] if kind == "tree" else []
-    assert main(["plot", kind, "--db", str(smoke_db), "-o", str(out), *extra]) == 0
+    # the study's bars are foraging's own figure, the rest any problem's
+    command = ["foraging", "plot"] if kind == "study" else ["plot"]
+    assert main([*command, kind, "--db", str(smoke_db), "-o", str(out), *extra]) == 0
     assert out.stat().st_size > 10_000
     image = imread(out)
     assert image.shape[0] <= 1000 and image.shape[1] <= 1400  # a page, not a poster
@@ -57,6 +61,16 @@ def test_plot_tree_needs_one_run(smoke_db, tmp_path, capsys):
 def test_plot_missing_db_is_exit_2(tmp_path, capsys):
     assert main(["plot", "fitness", "--db", str(tmp_path / "none.db"),
                  "-o", str(tmp_path / "x.png")]) == 2
+    assert main(["foraging", "plot", "study", "--db", str(tmp_path / "none.db"),
+                 "-o", str(tmp_path / "x.png")]) == 2
+    assert not (tmp_path / "x.png").exists()
+
+
+def test_plot_study_names_its_new_command(smoke_db, tmp_path, capsys):
+    assert run_cli(["plot", "study", "--db", str(smoke_db), "-o", str(tmp_path / "s.png")]) == 2
+    err = capsys.readouterr().err
+    assert err.count("\n") == 1 and "moved to `evoforage foraging plot study`" in err
+    assert not (tmp_path / "s.png").exists()
 
 
 # ------------------------------------------------------------------ a database with known numbers
@@ -230,7 +244,7 @@ def test_cooperation_has_a_panel_per_configuration(mixed_db, study_db):
 
 # ------------------------------------------------------------------ study
 def test_study_bars_are_medians_with_quartiles_never_below_zero(study_db):
-    fig = plots.study_bars(open_db(study_db))
+    fig = study_bars(open_db(study_db))
     team_ax, indiv_ax = _visible(fig)
     assert team_ax.get_ylabel() and indiv_ax.get_ylabel()
     title = " ".join(fig._suptitle.get_text().split())

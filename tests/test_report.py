@@ -5,7 +5,8 @@ import json
 import subprocess
 import sys
 
-from evoforage.analysis.data import open_db, study_table
+from evoforage.analysis.data import open_db
+from evoforage.problems.foraging.results import study_table
 from evoforage.cli import main
 from tests.cli import run_cli
 

@@ -86,36 +86,3 @@ def best_tree(conn: sqlite3.Connection, run_id: int) -> tuple[str, float]:
     if row is None:
         raise ValueError(f"run {run_id} has no evaluated individual")
     return row[0], row[1]
-
-
-def study_table(conn: sqlite3.Connection, run_ids: list[int] | None = None) -> pd.DataFrame:
-    """The foraging study's Figures 11 / 12 as a table: per morphology x task (and any other
-    configuration difference), the maximum team and individual fitness at the last
-    generation, mean and std over seeds."""
-    gens = generations(conn, run_ids)
-    if gens.empty or "morphology" not in gens:
-        return pd.DataFrame()
-    gens = gens[gens.problem == "foraging"]
-    if gens.empty:
-        return pd.DataFrame()
-    last = gens.loc[gens.groupby("run_id").generation.idxmax()]
-    table = last.groupby(["morphology", "task", "configuration"]).agg(
-        team_mean=("best_team_fitness", "mean"), team_std=("best_team_fitness", "std"),
-        individual_mean=("best_individual_fitness", "mean"),
-        individual_std=("best_individual_fitness", "std"), runs=("run_id", "count"))
-    table = table.reset_index()
-    if table.configuration.nunique() == table[["morphology", "task"]].drop_duplicates().shape[0]:
-        table = table.drop(columns="configuration")  # nothing but morphology and task differs
-    return table
-
-
-def by_large_task(table: pd.DataFrame) -> pd.DataFrame:
-    """The study table in the report's order: morphologies by their team fitness on the large
-    task (best first), tasks small, medium, large within each."""
-    if table.empty:
-        return table
-    order = table[table.task == "large"].sort_values("team_mean", ascending=False)
-    rank = {m: i for i, m in enumerate(dict.fromkeys(order.morphology))}
-    return table.sort_values(["morphology", "task"], key=lambda col: col.map(
-        rank).fillna(len(rank)) if col.name == "morphology" else col.map(
-        {"small": 0, "medium": 1, "large": 2}).fillna(3), kind="stable")

@@ -23,7 +23,6 @@ import textwrap
 # no backend is chosen here: in Jupyter the inline backend shows each figure; the CLI picks
 # Agg where it writes a file
 import matplotlib.pyplot as plt
-import numpy as np
 from matplotlib.lines import Line2D
 from matplotlib.ticker import MaxNLocator
 
@@ -39,7 +38,7 @@ OTHER = "#b0b0b0"
 IGNORED_SETTINGS = ("seed", "executor", "preset")  # as in the store's configuration fingerprint
 
 
-def _empty(message: str):
+def empty_figure(message: str):
     fig, ax = plt.subplots(figsize=(6, 3))
     ax.text(0.5, 0.5, message, ha="center", va="center")
     ax.set_axis_off()
@@ -113,7 +112,7 @@ def describe_configurations(conn, runs, ignore=()) -> tuple[dict[str, str], str,
     return names, ", ".join(common_labels), " / ".join(k.replace("_", " ") for k in varying)
 
 
-def _without(conn, runs, ignore) -> dict[int, str]:
+def configurations_without(conn, runs, ignore) -> dict[int, str]:
     """Each run's configuration with the labels in ``ignore`` taken out (and the settings
     named after them): e.g. a study's series, its task and team mode, across morphologies."""
     return {r: json.dumps([lab, settings], sort_keys=True, default=str)
@@ -206,7 +205,7 @@ def _title(problem, common, ranked, shown, frame, what_coloured) -> str:
                    else "")
 
 
-def _suptitle(fig, titles, pooled):
+def suptitle(fig, titles, pooled):
     chars = int(fig.get_figwidth() * 13)  # 10 pt characters per inch, with a margin
     text = "\n".join(textwrap.fill(t, chars) for t in titles)
     if pooled:
@@ -222,7 +221,7 @@ def fitness_over_generations(conn, run_ids=None):
     generation in colour, any others in grey."""
     gens = data.generations(conn, run_ids)
     if gens.empty:
-        return _empty("no generations recorded")
+        return empty_figure("no generations recorded")
     problems = _problems(gens)
     has_teams = {p: gens[gens.problem == p].best_team_fitness.notna().any() for p in problems}
     kinds_of = {p: ["team", "individual"] if has_teams[p] else ["individual"] for p in problems}
@@ -271,7 +270,7 @@ def fitness_over_generations(conn, run_ids=None):
     axes[0, 0].legend(handles=style, fontsize=7, loc="best", framealpha=0.8)
     if handles:
         _legend_below(fig, handles, legend_title)
-    _suptitle(fig, titles, pooled)
+    suptitle(fig, titles, pooled)
     return fig
 
 
@@ -285,7 +284,7 @@ def team_vs_individual(conn, run_ids=None):
     ev = data.evaluations(conn, run_ids)
     ev = ev[ev.team_fitness.notna()]
     if ev.empty:
-        return _empty("no team evaluations recorded")
+        return empty_figure("no team evaluations recorded")
     gens = data.generations(conn, sorted(set(ev.run_id)))
     gens = gens[gens.configuration.isin(set(ev.configuration))]
     ranked = []
@@ -331,83 +330,7 @@ def team_vs_individual(conn, run_ids=None):
     if left_out:
         titles.append(f"the {len(shown)} with the best team fitness at the last generation shown;"
                       f" --run chooses")
-    _suptitle(fig, titles, False)
-    return fig
-
-
-def _study_summary(gens):
-    """Last-generation best team and individual fitness of each run, summarised per
-    morphology x series (every other label and setting): median and quartiles over seeds."""
-    last = gens.loc[gens.groupby("run_id").generation.idxmax()]
-    out = {}
-    for key, frame in last.groupby(["morphology", "series"]):
-        row = {"runs": frame.run_id.nunique()}
-        for kind in ("team", "individual"):
-            v = frame[f"best_{kind}_fitness"]
-            row[kind] = (v.median(), v.quantile(0.25), v.quantile(0.75))
-        out[key] = row
-    return out
-
-
-def study_bars(conn, run_ids=None):
-    """Figure 11 / 12 analogues: the last generation's best team and individual fitness per
-    morphology and task, median over seeds with the interquartile range as error bars
-    (inside the data's range, so never below 0 for a non-negative measure), sorted by the
-    largest task's team fitness."""
-    gens = data.generations(conn, run_ids)
-    if gens.empty or "morphology" not in gens:
-        return _empty("no foraging runs recorded")
-    gens = gens[gens.problem == "foraging"].copy()
-    if gens.empty:
-        return _empty("no foraging runs recorded")
-    _, common, _ = describe_configurations(conn, gens, ignore=("morphology",))
-    # a series is a configuration without its morphology: the task, and whatever else differs
-    gens["series"] = gens.run_id.map(_without(conn, gens, ("morphology",)))
-    series_names, _, series_keys = describe_configurations(
-        conn, gens.assign(configuration=gens.series), ignore=("morphology",))
-    gens["series"] = gens.series.map(series_names)
-    summary = _study_summary(gens)
-    task_rank = {"small": 0, "medium": 1, "large": 2}
-    first_task = gens.sort_values("run_id").drop_duplicates("series").set_index("series").task
-    series = sorted(first_task.index, key=lambda s: (task_rank.get(first_task[s], 3),
-                                                     first_task[s], s))
-    sort_series = next((s for s in reversed(series) if first_task[s] == "large"), series[-1])
-
-    def sort_key(m):
-        team = summary.get((m, sort_series), {"team": (math.nan,)})["team"][0]
-        return (math.isnan(team), -team if not math.isnan(team) else 0, m)
-
-    morphs = sorted(set(gens.morphology), key=sort_key)
-    shown = series[:MAX_COLOURED]
-    fig, axes = plt.subplots(1, 2, figsize=(min(max(7.5, 0.8 * len(morphs) + 2.6), 10.0), 4.0),
-                             layout="constrained")
-    width = 0.8 / len(shown)
-    x = np.arange(len(morphs))
-    for ax, kind in zip(axes, ("team", "individual")):
-        for k, s in enumerate(shown):
-            med, lo, hi = (np.array([summary.get((m, s), {kind: (np.nan,) * 3})[kind][j]
-                                     for m in morphs]) for j in range(3))
-            ax.bar(x + k * width, med, width, color=COLOURS[k], label=s,
-                   yerr=np.vstack([med - lo, hi - med]), capsize=2,
-                   error_kw={"lw": 0.8, "ecolor": "#333333"})
-        ax.set_xticks(x + width * (len(shown) - 1) / 2, morphs)
-        ax.set_xlabel("morphology")
-        ax.set_ylabel(f"best {kind} fitness, last generation")
-        ax.set_title(f"{kind} fitness", fontsize=10)
-        ax.grid(axis="y", alpha=0.3, lw=0.5)
-    seeds = sorted({r["runs"] for r in summary.values()})
-    seeds_text = f"{seeds[0]}" if len(seeds) == 1 else f"{seeds[0]}–{seeds[-1]}"
-    handles, labels = axes[0].get_legend_handles_labels()
-    if len(shown) > 1:
-        fig.legend(handles, labels, loc="outside lower center", ncols=min(len(shown), 4),
-                   fontsize=8, frameon=False, title=series_keys or None, title_fontsize=8)
-    left_out = (f"; {len(series) - len(shown)} more series not shown"
-                if len(series) > len(shown) else "")
-    sorted_by = f" on the {sort_series} task" if len(series) > 1 else ""
-    _suptitle(fig, [f"foraging{', ' + common if common else ''}: best fitness at the last "
-                    f"generation, median over {seeds_text} seed{'s' * (seeds[-1] > 1)} (error "
-                    f"bars: interquartile range); morphologies sorted by team fitness"
-                    f"{sorted_by}{left_out}"], False)
+    suptitle(fig, titles, False)
     return fig
 
 
@@ -418,7 +341,7 @@ def tree_size_over_generations(conn, run_ids=None):
     more; the rest in grey), the legend below the panels."""
     gens = data.generations(conn, run_ids)
     if gens.empty:
-        return _empty("no generations recorded")
+        return empty_figure("no generations recorded")
     problems = _problems(gens)
     fig, axes = plt.subplots(1, len(problems), figsize=(7.2 * len(problems), 4.6), squeeze=False,
                              layout="constrained")
@@ -453,7 +376,7 @@ def tree_size_over_generations(conn, run_ids=None):
     axes[0, 0].legend(handles=style, fontsize=7, loc="upper left", framealpha=0.8)
     if handles:
         _legend_below(fig, handles, legend_title)
-    _suptitle(fig, [f"tree size over generations, {titles[0]}", *titles[1:]], pooled)
+    suptitle(fig, [f"tree size over generations, {titles[0]}", *titles[1:]], pooled)
     return fig
 
 
@@ -561,4 +484,4 @@ def best_tree(conn, run_id: int):
 
 
 KINDS = {"fitness": fitness_over_generations, "cooperation": team_vs_individual,
-         "study": study_bars, "size": tree_size_over_generations, "tree": best_tree}
+         "size": tree_size_over_generations, "tree": best_tree}

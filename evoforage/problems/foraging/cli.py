@@ -1,6 +1,7 @@
 """Foraging's own commands: ``evoforage foraging simulate`` (also ``evoforage simulate``),
 ``evoforage foraging table`` (the study's Figures 11 / 12 as a table, ``--claims`` the report's
-claims checked) and ``evoforage foraging cost`` (a study's projected wall time)."""
+claims checked), ``evoforage foraging plot study`` (the same as bars) and ``evoforage foraging
+cost`` (a study's projected wall time)."""
 
 from __future__ import annotations
 
@@ -108,7 +109,8 @@ def cmd_simulate(args) -> int:
 
 
 def cmd_table(args) -> int:
-    from evoforage.analysis.data import by_large_task, generations, open_db, study_table
+    from evoforage.analysis.data import generations, open_db
+    from evoforage.problems.foraging.results import by_large_task, study_table
     from evoforage.progress import print_json
 
     if args.claims:
@@ -134,6 +136,24 @@ def cmd_table(args) -> int:
         print("max fitness at the last generation, mean ± std over seeds "
               "(morphologies sorted by the large task's team fitness)")
         print(table.to_string(index=False, float_format=lambda x: f"{x:.2f}"))
+    return 0
+
+
+def cmd_plot(args) -> int:
+    import matplotlib
+
+    matplotlib.use("Agg")  # a file is written: no display needed
+    from evoforage.analysis.data import open_db
+    from evoforage.problems.foraging.results import study_bars
+    from evoforage.store.db import RunStore
+
+    with RunStore(args.db, read_only=True) as store:  # a bad database is one line, exit 2
+        for run_id in args.run or []:
+            store.run(run_id)  # an unknown run is an error, not an empty picture
+    fig = study_bars(open_db(args.db), args.run)
+    Path(args.out).parent.mkdir(parents=True, exist_ok=True)
+    fig.savefig(args.out, dpi=110)
+    print(f"wrote {args.out}")
     return 0
 
 
@@ -182,6 +202,19 @@ def add_table(sub, default_db: str) -> None:
     t.set_defaults(func=cmd_table)
 
 
+def add_plot(sub, default_db: str) -> None:
+    p = sub.add_parser("plot", help="the foraging study's figures: study (Figures 11 / 12 as bars)",
+                       description="study: the last generation's best team and individual "
+                                   "fitness per morphology and task, median over seeds with "
+                                   "interquartile ranges (the report's Figures 11 / 12).")
+    p.add_argument("kind", choices=["study"])
+    p.add_argument("--db", default=default_db, help=f"study database (default {default_db})")
+    p.add_argument("--run", type=positive_int, action="append", metavar="RUN_ID",
+                   help="limit to these runs (repeatable)")
+    p.add_argument("-o", "--out", required=True, metavar="OUT.png", help="the picture to write")
+    p.set_defaults(func=cmd_plot)
+
+
 def add_cost(sub, default_db: str) -> None:
     c = sub.add_parser("cost", help="a study database's measured cost per world step, and the "
                                     "projected wall time of STUDY.yaml's runs")
@@ -218,11 +251,12 @@ def add_simulate(sub, default_db: str) -> None:
 
 
 def register(subparsers) -> None:
-    """``simulate``, ``table`` and ``cost`` under ``evoforage foraging``."""
+    """``simulate``, ``table``, ``plot`` and ``cost`` under ``evoforage foraging``."""
     from evoforage.store import DEFAULT_DB
 
     add_simulate(subparsers, DEFAULT_DB)
     add_table(subparsers, DEFAULT_DB)
+    add_plot(subparsers, DEFAULT_DB)
     add_cost(subparsers, DEFAULT_DB)
 
 

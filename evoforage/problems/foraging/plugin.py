@@ -78,7 +78,8 @@ class ForagingPlugin(ProblemPlugin):
     def study_table(self, db_path: str, run_ids: list[int]) -> list[dict]:
         """The study's Figures 11 / 12 (what ``evoforage foraging table`` prints), over the
         runs ``run_ids``."""
-        from evoforage.analysis.data import by_large_task, open_db, study_table
+        from evoforage.analysis.data import open_db
+        from evoforage.problems.foraging.results import by_large_task, study_table
 
         return by_large_task(study_table(open_db(db_path), run_ids)).to_dict(orient="records")
 
