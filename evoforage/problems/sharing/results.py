@@ -343,8 +343,10 @@ def plot_threshold(runs: list[LearnerRun], task: int = 1, vision: str = "3x1"):
         ax.grid(alpha=0.3)
         ax.legend(fontsize=7, loc="lower right")
     n, h = vision.split("x")
-    _suptitle(fig, f"Best and worst agent of each run (first and last to exceed 0.1), task "
-                   f"{task}, {n} x {n} x {h}, mean over runs\n{_setting_text(runs)}")
+    # no-break spaces: the wrap keeps "task 2" and "9 x 9 x 5" whole
+    _suptitle(fig, f"Best and worst agent of each run (first and last to exceed 0.1), "
+                   f"task\u00a0{task}, {n}\u00a0x\u00a0{n}\u00a0x\u00a0{h}, mean over runs\n"
+                   f"{_setting_text(runs)}")
     fig.tight_layout()
     return fig
 
