@@ -10,7 +10,7 @@ import pytest
 
 from evoforage.errors import StoreError
 from evoforage.problems.sharing.results import (
-    LearnerRun, _check_settings, findings, table,
+    LearnerRun, _check_settings, findings, markdown_table, table,
 )
 
 SETTING = json.dumps({"run": {"agent": {"batch_size": 8, "target_period": 100,
@@ -47,6 +47,19 @@ def test_the_table_gives_mean_std_and_holm_against_ps_none():
     # eight runs each, fully separated: the exact two-sided p is 2 / C(16, 8)
     assert rows["PS-PS"]["p"] == pytest.approx(2 / 12870, rel=1e-6)
     assert all(rows[t]["significant"] for t in ("PS-US", "PS-PS", "PS-PUS", "PUS-PS"))
+
+
+def test_the_markdown_table_is_a_row_per_block_and_a_column_per_type():
+    runs = study(THESIS_LIKE) + [run("PS-None", 0.2, window=9, seed=1)]  # one run: no std
+    header, rule, *lines = markdown_table(table(runs)).splitlines()
+    assert header == "| task | vision | PS-None | PS-US | PS-PS | PS-PUS | PUS-PS |"
+    assert rule == "|---|---|---|---|---|---|---|"
+    mean, std = np.mean(0.5 + 0.01 * np.arange(8)), np.std(0.5 + 0.01 * np.arange(8), ddof=1)
+    cells = lines[0].split(" | ")
+    assert cells[:3] == ["| 1", "3 × 3 × 1", f"{mean:+.3f} ± {std:.3f}"]
+    # fully separated from PS-None's eight runs: p = 2 / C(16, 8), significant
+    assert cells[4] == f"{mean - 0.4:+.3f} ± {std:.3f} (p {2 / 12870:.3g}\\*)"
+    assert lines[1] == "| 1 | 9 × 9 × 1 | +0.200 | – | – | – | – |"
 
 
 def test_holm_keeps_a_weak_difference_out():

@@ -204,6 +204,9 @@ def test_the_table_and_the_figures_of_the_smoke_study(smoke, tmp_path, capsys):
     assert row["type"] == "PS-PS" and row["runs"] == 2
     assert row["mean"] == pytest.approx(np.mean(finals)) and row["p"] is None
     assert out["setting"] == "2,000 steps, B = 8, target period 100, adam"
+    assert main(["sharing", "table", "--db", str(smoke), "--markdown"]) == 0
+    header, rule, line = capsys.readouterr().out.splitlines()
+    assert line == (f"| 2 | 3 × 3 × 1 | – | – | {row['mean']:+.3f} ± {row['std']:.3f} | – | – |")
 
     runs = load_runs(smoke)
     curves = plot_curves(runs)

@@ -58,7 +58,10 @@ def register(sub) -> None:
                                    "task and vision (Holm over the four), and the thesis's "
                                    "four findings, block by block.")
     t.add_argument("--db", default=DEFAULT_DB, help=f"run database (default {DEFAULT_DB})")
-    t.add_argument("--json", action="store_true", help="print one JSON object")
+    form = t.add_mutually_exclusive_group()
+    form.add_argument("--json", action="store_true", help="print one JSON object")
+    form.add_argument("--markdown", action="store_true",
+                      help="print the rewards as a Markdown table (task x vision by type)")
     t.set_defaults(func=cmd_table)
 
     p = sub.add_parser("plot", help="the study's figures: curves, threshold, heatmaps",
@@ -156,10 +159,13 @@ def db_path(text: str) -> Path:
 def cmd_table(args: argparse.Namespace) -> int:
     from evoforage.progress import print_json
 
-    from .results import findings, load_runs, table
+    from .results import findings, load_runs, markdown_table, table
 
     runs = load_runs(db_path(args.db))
     out = table(runs)
+    if args.markdown:
+        print(markdown_table(out))
+        return 0
     out["findings"] = findings(runs)
     if args.json:
         print_json(out)

@@ -175,6 +175,30 @@ def table(runs: list[LearnerRun]) -> dict:
     return {"rows": rows, "setting": _setting_text(runs), "alpha": ALPHA}
 
 
+def markdown_table(out: dict) -> str:
+    """:func:`table`'s rows as a Markdown table, one row per task × vision and a column per
+    agent type (the README's layout): ``+0.245 ± 0.129``, with ``(p 7.3e-13\\*)`` beside every
+    type but PS-None (``\\*``: significant after Holm); ``–`` where the type has no runs."""
+    def cell(row) -> str:
+        text = f"{row['mean']:+.3f}" if row["std"] != row["std"] else \
+            f"{row['mean']:+.3f} ± {row['std']:.3f}"
+        if row["p"] is not None:
+            star = "\\*" if row["significant"] else ""
+            text += f" (p {row['p']:.3g}{star})"
+        return text
+
+    blocks: dict[tuple, dict] = {}
+    for row in out["rows"]:
+        blocks.setdefault((row["task"], row["vision"]), {})[row["type"]] = row
+    lines = ["| task | vision | " + " | ".join(AGENT_TYPE_NAMES) + " |",
+             "|---|---|" + "---|" * len(AGENT_TYPE_NAMES)]
+    for (task, vision), rows in blocks.items():
+        n, h = vision.split("x")
+        cells = [cell(rows[t]) if t in rows else "–" for t in AGENT_TYPE_NAMES]
+        lines.append(f"| {task} | {n} × {n} × {h} | " + " | ".join(cells) + " |")
+    return "\n".join(lines)
+
+
 def _vorder(vision: str) -> int:
     return [f"{n}x{h}" for n, h in VISIONS].index(vision)
 
