@@ -1,6 +1,7 @@
 """``evoforage sharing gp-compare`` on a tiny DQN study (PS-None, 2 runs of 1 000 steps): GP's
 budgets (equal environment steps exactly, from the GP store's evaluation records; equal wall
-time from the measured seconds per generation), its runs recorded and reused in ``--gp-db``,
+time: the quickest DQN run's seconds at the vision over the measured seconds per generation), its runs
+recorded and reused in ``--gp-db``,
 the held-out episodes on a seed evolution never met, and bad input as one line and exit 2."""
 
 from __future__ import annotations
@@ -28,9 +29,9 @@ def run_json(capsys, argv) -> dict:
 @pytest.fixture(scope="module")
 def dqn_db(tmp_path_factory):
     db = tmp_path_factory.mktemp("dqn") / "dqn.db"
-    assert main(["sharing", "study", "--types", "PS-None", "--vision", "3x1", "--tasks", "1",
+    assert main(["sharing", "study", "--types", "PS-None", "--vision", "3x1", "--tasks", "1,2",
                  "--runs", "2", "--steps", "1000", "--chunk", "500", "--heatmap-steps", "0",
-                 "--workers", "1", "--quiet", "--db", str(db)]) == 0
+                 "--workers", "1", "--group", "1", "--quiet", "--db", str(db)]) == 0
     return db
 
 
@@ -110,18 +111,29 @@ def test_equal_steps_is_the_dqn_runs_environment_steps_exactly(compared):
     assert row["env_steps"] == 1000 and row["runs"] == SEEDS
 
 
-def test_equal_wall_buys_the_generations_that_fit_in_the_dqn_runs_wall_time(compared):
+def test_equal_wall_buys_the_generations_that_fit_in_the_quietest_dqn_run(compared, dqn_db):
     _, gp_db, out = compared
     wall = out["budgets"]["equal_wall"]
     dqn = next(r for r in out["rows"] if r["type"] == "PS-None")
-    assert wall["wall_seconds"] == pytest.approx(dqn["wall_seconds"])
-    assert wall["generations"] == int(dqn["wall_seconds"] // wall["seconds_per_generation"])
+    conn = sqlite3.connect(dqn_db)
+    walls = {task: [w for (w,) in conn.execute(
+        "SELECT wall_seconds FROM runs WHERE json_extract(labels_json, '$.task') = ?",
+        (f"task{task}",))] for task in (1, 2)}
+    conn.close()
+    # groups of one run: each task's first compiled, so its second is quicker
+    assert walls[1][0] > walls[1][1] and walls[2][0] > walls[2][1]
+    # the quickest PS-None run of the vision, any task: load only adds time
+    assert wall["wall_seconds"] == pytest.approx(min(walls[1] + walls[2]))
+    assert wall["wall_over"] == {"runs": 4, "tasks": [1, 2]}
+    assert wall["block_mean_wall_seconds"] == pytest.approx(sum(walls[1]) / 2)
+    assert dqn["wall_seconds"] == pytest.approx(sum(walls[1]) / 2)
+    assert wall["generations"] == int(wall["wall_seconds"] // wall["seconds_per_generation"])
     longer = [r for r in gp_runs(gp_db) if r["generations"] == wall["generations"]]
     assert len(longer) == SEEDS
     assert all(r["env_steps"] == 25 * wall["generations"] * 10 for r in longer)
     row = next(r for r in out["rows"] if r["type"] == "GP equal wall")
     # chosen from early generations, so later (larger) trees may overshoot a little
-    assert 0.5 * dqn["wall_seconds"] < row["wall_seconds"] < 2 * dqn["wall_seconds"]
+    assert 0.5 * wall["wall_seconds"] < row["wall_seconds"] < 2 * wall["wall_seconds"]
 
 
 def test_gp_runs_are_recorded_and_reused(compared, capsys):
@@ -161,7 +173,7 @@ def test_held_out_episodes_were_never_met_in_evolution(compared):
 
 @pytest.mark.parametrize("change, message", [
     ({"--vision": "4x1"}, "--vision"),
-    ({"--task": "2"}, "no finished DQN run of task 2"),
+    ({"--task": "3"}, "no finished DQN run of task 3"),
     ({"--db": "MISSING"}, "no run database"),
     ({"--seeds": "0"}, "--seeds"),
 ])

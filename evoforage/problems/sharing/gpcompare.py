@@ -17,8 +17,11 @@ unfinished one resumed. The budgets, for a DQN run of S environment steps and W 
   episodes of 500 steps);
 * **equal wall time**: the same population and episodes, and as many generations as fit in W at
   GP's measured seconds per generation: the median wall seconds of the equal-step runs'
-  generations after the first (warm: the world is compiled; breeding included). W is the
-  reference type's (PS-None's) mean per-run wall seconds.
+  generations after the first (warm: the world is compiled; breeding included). W is the least
+  wall seconds of a reference type (PS-None) run at this vision, over every task of the
+  database: a DQN run's cost depends on its vision and type, not its task, and other work on
+  the machine only ever adds to it (a study shares its machine: its chunks ran at a third of
+  their speed beside a test suite), so a mean would buy GP time the DQN agents never needed.
 
 GP's reward, comparable with the DQN metric: the best individual of a run's last generation (by
 its fitness there) is run on held-out episodes, ``HELD_OUT_EPISODES`` episodes of 1 000 steps
@@ -61,7 +64,8 @@ def held_out_seed(run_seed: int) -> int:
 # --------------------------------------------------------------------------- the DQN side
 def dqn_block(db, task: int, vision: str) -> dict:
     """The DQN runs of ``task`` × ``vision`` in ``db``: their environment steps S (refused if the
-    types differ), and per type the scores, mean ± std, runs and mean wall seconds."""
+    types differ); per type the scores, mean ± std, runs and mean wall seconds; and ``wall``,
+    the least wall seconds of a reference type run at this vision and setting, any task."""
     from .results import configurations, load_runs
 
     runs = load_runs(db)
@@ -83,7 +87,20 @@ def dqn_block(db, task: int, vision: str) -> dict:
                      "mean": float(np.mean(scores)), "std": _std(scores),
                      "env_steps": int(next(iter(steps))),
                      "wall_seconds": float(np.mean([r.wall_seconds for r in group]))})
-    return {"steps": int(next(iter(steps))), "rows": rows}
+    reference = REFERENCE if REFERENCE in types else next(iter(types))
+    cost = _without_task(types[reference][0].setting)
+    peers = [r for r in runs if (r.type, r.vision) == (reference, vision)
+             and _without_task(r.setting) == cost]
+    wall = {"type": reference, "seconds": float(min(r.wall_seconds for r in peers)),
+            "runs": len(peers), "tasks": sorted({r.task for r in peers})}
+    return {"steps": int(next(iter(steps))), "rows": rows, "wall": wall}
+
+
+def _without_task(setting: str) -> str:
+    """A run's recorded setting less its task: runs equal in it cost the same."""
+    config = json.loads(setting)
+    config["run"]["world"].pop("task", None)
+    return json.dumps(config, sort_keys=True)
 
 
 def _std(values) -> float:
@@ -213,8 +230,8 @@ def compare(dqn_db, task: int, vision: str, seeds: int, gp_db, quiet: bool = Tru
     dqn = dqn_block(dqn_db, task, vision)  # every input checked before anything is written
     plugin = get_problem("sharing")
     steps = episode_steps(dqn["steps"])
-    wall_row = next((r for r in dqn["rows"] if r["type"] == REFERENCE), dqn["rows"][0])
-    wall_budget = wall_row["wall_seconds"]
+    wall_budget = dqn["wall"]["seconds"]
+    block_wall = next(r["wall_seconds"] for r in dqn["rows"] if r["type"] == dqn["wall"]["type"])
     seed_list = list(range(1, seeds + 1))
     gp_rows, budgets = [], {}
     store = RunStore(gp_db)
@@ -235,7 +252,9 @@ def compare(dqn_db, task: int, vision: str, seeds: int, gp_db, quiet: bool = Tru
         generations = int(wall_budget // per_generation)
         budgets["equal_wall"] = {
             "population": POPULATION, "episodes": EPISODES, "steps": steps,
-            "wall_seconds": wall_budget, "wall_of": wall_row["type"],
+            "wall_seconds": wall_budget, "wall_of": dqn["wall"]["type"],
+            "wall_over": {"runs": dqn["wall"]["runs"], "tasks": dqn["wall"]["tasks"]},
+            "block_mean_wall_seconds": block_wall,
             "seconds_per_generation": per_generation, "generations": generations or None,
             "env_steps": POPULATION * generations * EPISODES * steps}
         if generations >= 1:
@@ -279,7 +298,10 @@ def cmd_gp_compare(args) -> int:
     print(f"  equal steps: {eq['rule']} = {eq['env_steps']:,} env steps")
     timing = (f"{wall['generations']} generations" if wall["generations"]
               else wall.get("note", "no generation"))
-    print(f"  equal wall:  {wall['wall_of']}'s {wall['wall_seconds']:.2f} s per run / GP's "
+    over = wall["wall_over"]
+    print(f"  equal wall:  the quickest of {over['runs']} {wall['wall_of']} runs at this vision "
+          f"(tasks {', '.join(map(str, over['tasks']))}), {wall['wall_seconds']:.2f} s (this "
+          f"task's mean {wall['block_mean_wall_seconds']:.2f} s; other load only adds time) / GP's "
           f"{wall['seconds_per_generation']:.4f} s per generation (measured: median warm "
           f"generation of the equal-step runs, serial, one process) = {timing}")
     h = out["held_out"]
