@@ -117,7 +117,8 @@ def test_equal_wall_buys_the_generations_that_fit_in_the_quietest_dqn_run(compar
     dqn = next(r for r in out["rows"] if r["type"] == "PS-None")
     conn = sqlite3.connect(dqn_db)
     walls = {task: [w for (w,) in conn.execute(
-        "SELECT wall_seconds FROM runs WHERE json_extract(labels_json, '$.task') = ?",
+        "SELECT wall_seconds FROM runs WHERE json_extract(labels_json, '$.task') = ?"
+        " ORDER BY run_id",
         (f"task{task}",))] for task in (1, 2)}
     conn.close()
     # groups of one run: each task's first compiled, so its second is quicker

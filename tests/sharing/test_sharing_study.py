@@ -257,19 +257,29 @@ def test_a_worker_killed_mid_chunk_is_recorded_and_the_study_resumes(smoke, tmp_
 
 
 def test_two_workers_do_not_start_the_same_program_at_once():
-    from evoforage.problems.sharing.study import Group, take_group
+    from evoforage.problems.sharing.study import Group, Programs
 
     def group(task, runs):
         return Group({"task": task, "window": 9}, list(runs), list(runs))
 
-    x1, x2, y1, x_small = group(1, [1, 2]), group(1, [3, 4]), group(2, [5, 6]), group(1, [7])
-    queue = [x1, x2, y1, x_small]
-    assert take_group(queue, set()) is x1
+    x1, x2, y1, x_small, x3 = (group(1, [1, 2]), group(1, [3, 4]), group(2, [5, 6]),
+                               group(1, [7]), group(1, [8, 9]))
+    assert x_small.program != x1.program  # another vmapped size is another program
+    programs, queue = Programs(), [x1, x2, y1, x_small, x3]
+    assert programs.take(queue) is x1
     # x1 is compiling: the next worker skips x2 (the same program) for y1
-    assert take_group(queue, {x1.program}) is y1
-    # a group of another size is another program, compiled apart
-    assert x_small.program != x1.program
-    assert take_group(queue, {x1.program, y1.program}) is x_small
-    # when every program left is compiling, the largest-cost-first order stands
-    assert take_group(queue, {x1.program}) is x2
-    assert queue == []
+    assert programs.take(queue) is y1
+    programs.finished(x1, ok=True)  # x1's first chunk came back: its program is in the cache
+    assert programs.take(queue) is x2 and not programs.compiling[x2.program]
+    assert programs.take(queue) is x_small
+    # every program left is compiling (x_small's) or compiled: the largest cost goes first
+    assert programs.take(queue) is x3 and queue == []
+
+    # a failed first chunk: that program is not compiled, and the others' count stands
+    programs, queue = Programs(), [y1, group(2, [10, 11]), x1]
+    first = programs.take(queue)
+    second = programs.take(queue)  # only y1's program and x1's: x1 goes next to y1
+    assert (first, second) == (y1, x1)
+    programs.finished(y1, ok=False)
+    assert not programs.compiling[y1.program] and y1.program not in programs.compiled
+    assert programs.compiling[x1.program] == 1

@@ -27,7 +27,7 @@ The process layout (measured, see README "Memory sharing"): ``workers`` processe
 per core), each pinned to one core with XLA single-threaded, each running whole groups of
 ``group`` vmapped runs, a group sized by the input size D (:func:`default_group_size`). Groups
 are taken largest cost first so the last ones to finish are short, but two workers do not start
-the same program at once (:func:`take_group`).
+the same program at once while another is waiting (:class:`Programs`).
 
 Importing this module needs no JAX (the worker sets XLA's flags before JAX loads).
 """
@@ -39,6 +39,7 @@ import json
 import math
 import os
 import time
+from collections import Counter
 from dataclasses import asdict, dataclass, field
 from pathlib import Path
 
@@ -188,16 +189,35 @@ class Group:
         return json.dumps(self.config, sort_keys=True), len(self.run_ids)
 
 
-def take_group(queue: list[Group], compiling: set) -> Group:
-    """The next group to start: the first of ``queue`` whose program no worker is compiling
-    now. Two workers that start the same configuration together would both compile it cold
-    (20–30 s each at N = 9); this way one compiles it into JAX's persistent cache and the
-    other, reaching it later, loads it. Deferring a group by one chunk barely changes the
-    largest-cost-first order."""
-    for i, group in enumerate(queue):
-        if group.program not in compiling:
-            return queue.pop(i)
-    return queue.pop(0)
+class Programs:
+    """Which programs the study's workers have compiled, or are compiling, in this study.
+
+    Two workers that start the same configuration together both compile it cold (5 s each,
+    measured quiet at 9 × 9 × 5, more under load). Instead, one compiles it into JAX's
+    persistent cache, and the other loads it when it gets there. A group deferred this way
+    waits one chunk at most, so the largest-cost-first order barely changes. When every
+    program left in the queue is compiling, the first group starts anyway: no worker idles.
+    A program is keyed by configuration and group size, not by chunk length, so a short last
+    chunk (``steps`` not a multiple of ``chunk``) may still compile beside its twin."""
+
+    def __init__(self):
+        self.compiled: set = set()
+        self.compiling: Counter = Counter()  # program → its first chunks in flight
+
+    def take(self, queue: list[Group]) -> Group:
+        """The next group to start, taken out of ``queue`` (largest cost first)."""
+        index = next((i for i, g in enumerate(queue) if not self.compiling[g.program]), 0)
+        group = queue.pop(index)
+        if group.program not in self.compiled:
+            self.compiling[group.program] += 1
+        return group
+
+    def finished(self, group: Group, ok: bool) -> None:
+        """A chunk of ``group`` came back, computed (``ok``) or failed."""
+        if self.compiling[group.program]:
+            self.compiling[group.program] -= 1
+        if ok:
+            self.compiled.add(group.program)
 
 
 def _states_dir(db_path: Path) -> Path:
@@ -467,24 +487,21 @@ def run_study(store, plan: StudyPlan, quiet: bool = False) -> dict:
 
         queue = list(groups)
         running = {}
-        compiled: set = set()   # programs that have finished a chunk in this study
-        compiling: set = set()  # programs whose first chunk is in flight
+        programs = Programs()
         broken = False  # a worker died (say, out of memory): the pool takes no more work
         try:
             while (queue and not broken) or running:
                 while queue and not broken and len(running) < plan.workers:
-                    group = take_group(queue, compiling)
-                    if group.program not in compiled:
-                        compiling.add(group.program)
+                    group = programs.take(queue)
                     running[submit(group)] = group
                 finished, _ = wait(running, return_when=FIRST_COMPLETED)
                 for future in finished:
                     group = running.pop(future)
-                    compiling.discard(group.program)
                     try:
                         result = future.result()
-                        compiled.add(group.program)
+                        programs.finished(group, ok=True)
                     except Exception as err:  # a failed chunk is recorded and the others go on
+                        programs.finished(group, ok=False)
                         broken = broken or isinstance(err, BrokenProcessPool)
                         message = f"chunk at step {group.step} failed: {type(err).__name__}: {err}"
                         for run_id in group.run_ids:
