@@ -1,4 +1,5 @@
-"""``evoforage sharing gp-compare`` on a tiny DQN study (PS-None, 2 runs of 1 000 steps): GP's
+"""``evoforage sharing gp-compare`` on a tiny DQN study (PS-None, tasks 1 and 2, 2 runs each of
+1 000 steps, their wall seconds set by hand): GP's
 budgets (equal environment steps exactly, from the GP store's evaluation records; equal wall
 time: the quickest DQN run's seconds at the vision over the measured seconds per generation), its runs
 recorded and reused in ``--gp-db``,
@@ -18,6 +19,7 @@ pytest.importorskip("jax")
 from evoforage.cli import main  # noqa: E402
 
 SEEDS = 2
+WALLS = {(1, 0): 2.5, (1, 1): 2.0, (2, 0): 1.8, (2, 1): 1.5}  # (task, run index) → wall seconds
 
 
 def run_json(capsys, argv) -> dict:
@@ -31,7 +33,16 @@ def dqn_db(tmp_path_factory):
     db = tmp_path_factory.mktemp("dqn") / "dqn.db"
     assert main(["sharing", "study", "--types", "PS-None", "--vision", "3x1", "--tasks", "1,2",
                  "--runs", "2", "--steps", "1000", "--chunk", "500", "--heatmap-steps", "0",
-                 "--workers", "1", "--group", "1", "--quiet", "--db", str(db)]) == 0
+                 "--workers", "1", "--quiet", "--db", str(db)]) == 0
+    # each run's wall seconds set by hand (timings under load would make the budget flaky):
+    # the quickest PS-None run of the vision is task 2's second
+    conn = sqlite3.connect(db)
+    for (task, index), seconds in WALLS.items():
+        conn.execute("UPDATE runs SET wall_seconds = ? WHERE json_extract(labels_json, '$.task')"
+                     " = ? AND json_extract(config_json, '$.index') = ?",
+                     (seconds, f"task{task}", index))
+    conn.commit()
+    conn.close()
     return db
 
 
@@ -111,30 +122,21 @@ def test_equal_steps_is_the_dqn_runs_environment_steps_exactly(compared):
     assert row["env_steps"] == 1000 and row["runs"] == SEEDS
 
 
-def test_equal_wall_buys_the_generations_that_fit_in_the_quietest_dqn_run(compared, dqn_db):
+def test_equal_wall_buys_the_generations_that_fit_in_the_quickest_dqn_run(compared):
     _, gp_db, out = compared
     wall = out["budgets"]["equal_wall"]
     dqn = next(r for r in out["rows"] if r["type"] == "PS-None")
-    conn = sqlite3.connect(dqn_db)
-    walls = {task: [w for (w,) in conn.execute(
-        "SELECT wall_seconds FROM runs WHERE json_extract(labels_json, '$.task') = ?"
-        " ORDER BY run_id",
-        (f"task{task}",))] for task in (1, 2)}
-    conn.close()
-    # groups of one run: each task's first compiled, so its second is quicker
-    assert walls[1][0] > walls[1][1] and walls[2][0] > walls[2][1]
     # the quickest PS-None run of the vision, any task: load only adds time
-    assert wall["wall_seconds"] == pytest.approx(min(walls[1] + walls[2]))
-    assert wall["wall_over"] == {"runs": 4, "tasks": [1, 2]}
-    assert wall["block_mean_wall_seconds"] == pytest.approx(sum(walls[1]) / 2)
-    assert dqn["wall_seconds"] == pytest.approx(sum(walls[1]) / 2)
+    assert wall["wall_seconds"] == 1.5 and wall["wall_over"] == {"runs": 4, "tasks": [1, 2]}
+    assert wall["block_mean_wall_seconds"] == dqn["wall_seconds"] == 2.25  # task 1's mean
     assert wall["generations"] == int(wall["wall_seconds"] // wall["seconds_per_generation"])
     longer = [r for r in gp_runs(gp_db) if r["generations"] == wall["generations"]]
     assert len(longer) == SEEDS
     assert all(r["env_steps"] == 25 * wall["generations"] * 10 for r in longer)
     row = next(r for r in out["rows"] if r["type"] == "GP equal wall")
-    # chosen from early generations, so later (larger) trees may overshoot a little
-    assert 0.5 * wall["wall_seconds"] < row["wall_seconds"] < 2 * wall["wall_seconds"]
+    # chosen from early generations, so later (larger) trees overshoot: with these 10-step
+    # episodes, about twice under load (the study's 500-step ones: -5 % to +10 %)
+    assert 0.5 * wall["wall_seconds"] < row["wall_seconds"] < 3 * wall["wall_seconds"]
 
 
 def test_gp_runs_are_recorded_and_reused(compared, capsys):
