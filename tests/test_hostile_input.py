@@ -312,3 +312,10 @@ def test_unknown_run_in_a_plot_is_an_error(good_db, tmp_path, capsys):
                      tmp_path / "f.png"], capsys)
     assert code == 2 and "run 999 is not in" in err
     assert not (tmp_path / "f.png").exists()
+
+
+def test_a_picture_that_cannot_be_written_is_one_line(good_db, tmp_path, capsys):
+    taken = tmp_path / "f.png"
+    taken.mkdir()  # a directory where the picture should go
+    code, err = run(["plot", "fitness", "--db", good_db, "-o", taken], capsys)
+    assert code == 2 and err.count("\n") == 1 and f"error: {taken}: Is a directory" in err

@@ -1,5 +1,6 @@
 """The DQN: the initialisation, the double-DQN TD error of the thesis's Eq. (1), one update against
-a step computed by hand on a 2-state toy, and ε-greedy with its schedule."""
+a step computed by hand on a 2-state toy (on that error, and on the thesis's Eq. 2.11 max target),
+and ε-greedy with its schedule."""
 
 import numpy as np
 import pytest
@@ -33,7 +34,7 @@ def batch(*rows):
 
 
 # (s0, a=1, r=−0.1, s1): argmax_a Q(s1) = 2, Q̂(s1) = [1.6, 2, 1.8, 10], so y = −0.1 + 0.9 · 1.8 = 1.52
-# and δ = 1.52 − Q(s0, 1) = −0.28 (a max over Q̂ would give −0.1 + 9 − 1.8 = 7.1).
+# and δ = 1.52 − Q(s0, 1) = −0.28 (a max over Q̂ gives −0.1 + 9 − 1.8 = 7.1).
 FIRST = (S0, 1, -0.1, S1)
 # (s1, a=3, r=10, s0): argmax_a Q(s0) = 1, Q̂(s0) = [1.8, −0.2, 0.8, −1], y = 10 − 0.18 = 9.82,
 # δ = 9.82 − Q(s1, 3) = 7.62.
@@ -50,16 +51,19 @@ def test_the_td_error_is_double_dqn_target_at_the_online_argmax():
     np.testing.assert_allclose(np.asarray(delta), [-0.28, 7.62], rtol=1e-5)
 
 
-def hand_gradients():
-    """The gradient of mean δ² over (FIRST, SECOND), worked out by hand: for one transition
-    dL/dQ(s, a) = −2δ, dW2[:, a] = −2δ h(s), dz = −2δ W2[:, a] · leaky'(z), dW1 = s ⊗ dz, db1 = dz;
-    the batch's gradient is the mean of the two."""
-    # FIRST: −2δ = 0.56, h(s0) = [1, −0.2], W2[:, 1] = [2, 1], leaky'(z) = [1, 0.2]
-    g_w2_a = np.zeros((2, 4)); g_w2_a[:, 1] = [0.56, -0.112]
-    dz_a = np.array([1.12, 0.112])
-    # SECOND: −2δ = −15.24, h(s1) = [−0.2, 2], W2[:, 3] = [−1, 1], leaky'(z) = [0.2, 1]
-    g_w2_b = np.zeros((2, 4)); g_w2_b[:, 3] = [3.048, -30.48]
-    dz_b = np.array([3.048, -15.24])
+def hand_gradients(delta_first=-0.28, delta_second=7.62):
+    """The gradient of the mean squared error over (FIRST, SECOND) with those errors, worked out
+    by hand: for one transition dL/dQ(s, a) = −2δ, dW2[:, a] = −2δ h(s),
+    dz = −2δ W2[:, a] · leaky'(z), dW1 = s ⊗ dz, db1 = dz; the batch's gradient is the mean of the
+    two. (At the double-DQN errors, FIRST's −2δ = 0.56 gives dW2[:, 1] = [0.56, −0.112],
+    dz = [1.12, 0.112]; SECOND's −15.24 gives dW2[:, 3] = [3.048, −30.48], dz = [3.048, −15.24].)"""
+    g_a, g_b = -2 * delta_first, -2 * delta_second
+    # FIRST: h(s0) = [1, −0.2], W2[:, 1] = [2, 1], leaky'(z) = [1, 0.2]
+    g_w2_a = np.zeros((2, 4)); g_w2_a[:, 1] = g_a * np.array([1, -0.2])
+    dz_a = g_a * np.array([2 * 1, 1 * 0.2])
+    # SECOND: h(s1) = [−0.2, 2], W2[:, 3] = [−1, 1], leaky'(z) = [0.2, 1]
+    g_w2_b = np.zeros((2, 4)); g_w2_b[:, 3] = g_b * np.array([-0.2, 2])
+    dz_b = g_b * np.array([-1 * 0.2, 1 * 1])
     g_w1 = (np.outer(S0, dz_a) + np.outer(S1, dz_b)) / 2
     g_b1 = (dz_a + dz_b) / 2
     g_w2 = (g_w2_a + g_w2_b) / 2
@@ -76,6 +80,22 @@ def test_one_gradient_descent_step_by_hand():
     np.testing.assert_allclose(np.asarray(new.hidden[0][1]), B1 - 0.1 * g_b1, rtol=1e-5, atol=1e-6)
     np.testing.assert_allclose(np.asarray(new.output), W2 - 0.1 * g_w2, rtol=1e-5, atol=1e-6)
     np.testing.assert_allclose(np.asarray(delta), [-0.28, 7.62], rtol=1e-5)  # before the step
+
+
+def test_the_max_target_is_the_thesis_eq_2_11_and_the_priorities_keep_double_dqn():
+    # FIRST: y = −0.1 + 0.9 · max Q̂(s1) = −0.1 + 9 = 8.9, δ = 8.9 − 1.8 = 7.1;
+    # SECOND: y = 10 + 0.9 · max Q̂(s0) = 10 + 1.62 = 11.62, δ = 11.62 − 2.2 = 9.42.
+    delta = dqn.td_errors(params(W2), params(W2_TARGET), batch(FIRST, SECOND), 0.9, SLOPE, "max")
+    np.testing.assert_allclose(np.asarray(delta), [7.1, 9.42], rtol=1e-5)
+    optimizer = dqn.make_optimizer("sgd", 0.1)
+    p = params(W2)
+    new, _, delta = dqn.update(p, optimizer.init(p), params(W2_TARGET), batch(FIRST, SECOND),
+                               optimizer, 0.9, SLOPE, td_target="max")
+    g_w1, g_b1, g_w2 = hand_gradients(7.1, 9.42)
+    np.testing.assert_allclose(np.asarray(new.hidden[0][0]), W1 - 0.1 * g_w1, rtol=1e-5, atol=1e-6)
+    np.testing.assert_allclose(np.asarray(new.hidden[0][1]), B1 - 0.1 * g_b1, rtol=1e-5, atol=1e-6)
+    np.testing.assert_allclose(np.asarray(new.output), W2 - 0.1 * g_w2, rtol=1e-5, atol=1e-6)
+    np.testing.assert_allclose(np.asarray(delta), [-0.28, 7.62], rtol=1e-5)  # the priorities' δ
 
 
 def test_one_adam_step_by_hand():

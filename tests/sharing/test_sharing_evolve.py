@@ -180,7 +180,7 @@ def test_resume_after_kill_matches_the_uninterrupted_run(tmp_path):
 
 
 def test_bench_counts_the_environment_steps_of_a_generation(capsys):
-    assert run_cli(["bench", "--problem", "sharing", "--preset", "smoke", "--json"]) == 0
+    assert run_cli(["bench", "--problem", "sharing", "--gp", "--preset", "smoke", "--json"]) == 0
     out = json.loads(capsys.readouterr().out)
     assert out["env_steps_per_evaluation"] == 2 * 40
     assert out["env_steps_per_generation"] == 12 * 2 * 40
@@ -200,7 +200,7 @@ def test_study_projection_is_the_study_s_agent_steps_over_the_rate():
 
 
 def test_bench_learners_times_each_vision_and_projects_the_study(capsys):
-    assert run_cli(["bench", "--problem", "sharing", "--learners", "--vision", "3x1",
+    assert run_cli(["bench", "--problem", "sharing", "--vision", "3x1",
                     "--groups", "1", "--steps", "100", "--json"]) == 0
     out = json.loads(capsys.readouterr().out)
     (row,) = out["visions"]
@@ -213,6 +213,20 @@ def test_bench_learners_times_each_vision_and_projects_the_study(capsys):
     assert row["study_hours"] == pytest.approx(1.5e8 / row["agent_steps_per_s"] / 3600)
     assert out["study_hours"] == row["study_hours"] == out["n3_half_hours"]
     assert out["batch_size"] == 8
-    assert run_cli(["bench", "--problem", "sharing", "--learners", "--vision", "4x1"]) == 2
-    assert run_cli(["bench", "--problem", "sharing", "--learners", "--steps", "150"]) == 2
-    assert "multiple of the curves' stride 100" in capsys.readouterr().err
+
+
+
+@pytest.mark.parametrize("flags, message", [
+    (["--vision", "4x1"], "--vision: invalid choice: '4x1'"),
+    (["--steps", "150"], "--steps: must be a multiple of the curves' stride 100"),
+    (["--steps", "100000000"], "up to 10,000,000"),
+    (["--groups", "5", "5000"], "--groups: each must be in 1..1000"),
+    (["--batch-size", "51"], "--batch-size: must be an integer in 1..50"),
+    (["--preset", "quick"], "--preset: does not apply to the DQN bench"),
+    (["--gp", "--groups", "5"], "--groups: does not apply to --gp"),
+    (["--gp", "--seed", "-1"], "--seed: must be between 0 and 2**63 - 1"),
+])
+def test_bad_bench_flags_are_one_line_and_exit_2(flags, message, capsys):
+    assert run_cli(["bench", "--problem", "sharing", *flags]) == 2
+    err = capsys.readouterr().err.strip()
+    assert message in err and err.count("\n") == 0, err

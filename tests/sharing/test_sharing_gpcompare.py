@@ -179,6 +179,7 @@ def test_held_out_episodes_were_never_met_in_evolution(compared):
     ({"--task": "3"}, "no finished DQN run of task 3"),
     ({"--db": "MISSING"}, "no run database"),
     ({"--seeds": "0"}, "--seeds"),
+    ({"--seeds": "1001"}, "--seeds: must be in 1..1000"),
 ])
 def test_bad_input_is_one_line_and_exit_2(dqn_db, tmp_path, capsys, change, message):
     options = {"--db": str(dqn_db), "--task": "1", "--vision": "3x1", "--seeds": "1",

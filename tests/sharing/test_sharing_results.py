@@ -14,7 +14,8 @@ from evoforage.problems.sharing.results import (
 )
 
 SETTING = json.dumps({"run": {"agent": {"batch_size": 8, "target_period": 100,
-                                        "optimizer": "adam"}}, "steps": 1000})
+                                        "optimizer": "adam", "td_target": "double"}},
+                      "steps": 1000})
 
 
 def run(kind, score, early=0.0, task=1, window=3, history=1, seed=0, setting=SETTING):

@@ -139,6 +139,39 @@ def test_a_killed_study_resumes_to_the_uninterrupted_result_and_its_workers_die(
     assert seeds == [1, 2, 5, 6]
 
 
+def test_runs_recorded_before_the_td_target_setting_resume_and_pool_as_double(smoke, tmp_path, capsys):
+    import shutil
+
+    from evoforage.problems.sharing.results import load_runs
+
+    db = tmp_path / "old.db"
+    shutil.copy(smoke, db)
+    conn = sqlite3.connect(db)
+    with conn:  # as an older evoforage recorded them: no td_target in the agent's settings
+        conn.execute("UPDATE runs SET config_json = json_remove(config_json, '$.run.agent.td_target')")
+    assert conn.execute("SELECT count(*) FROM runs WHERE json_extract(config_json,"
+                        " '$.run.agent.td_target') IS NULL").fetchone() == (2,)
+    conn.close()
+    assert main([*SMOKE, "--db", str(db)]) == 0  # found done: nothing new
+    assert "(2 already done)" in capsys.readouterr().out and len(chunks(db)) == 4
+    assert {r.setting for r in load_runs(db)} == {r.setting for r in load_runs(smoke)}
+    # the thesis's Eq. 2.11 target is another setting: new runs, never pooled with those
+    assert main([*SMOKE, "--db", str(db), "--td-target", "max", "--heatmap-steps", "0"]) == 0
+    conn = sqlite3.connect(db)
+    targets = [t for (t,) in conn.execute("SELECT json_extract(config_json, '$.run.agent.td_target')"
+                                         " FROM runs ORDER BY run_id")]
+    assert targets == [None, None, "max", "max"]
+    # the same seeds, learning on another target: other agents
+    finals = {json.loads(c)["run"]["agent"].get("td_target"): json.loads(m)["final"]
+              for c, m in conn.execute("SELECT r.config_json, e.metrics_json FROM evaluations e"
+                                       " JOIN runs r USING (run_id) WHERE e.generation = 1"
+                                       " AND r.seed = 1")}
+    assert finals[None] != finals["max"]
+    capsys.readouterr()
+    assert main(["sharing", "table", "--db", str(db)]) == 2
+    assert "was run under two settings" in capsys.readouterr().err
+
+
 def test_an_altered_state_file_is_refused_before_it_is_used(tmp_path, capsys):
     db = tmp_path / "s.db"
     args = [*SMOKE[:-1], "--db", str(db), "--workers", "1"]
@@ -178,13 +211,29 @@ def test_an_altered_state_file_is_refused_before_it_is_used(tmp_path, capsys):
     (["--tasks", "1,1"], "--tasks: needs one or more distinct values"),
     (["--steps", "250"], "--steps: must be a multiple of the curves' stride 100"),
     (["--batch-size", "51"], "--batch-size: must be an integer in 1..50"),
+    # a run's seed is its uint32 JAX key: the last run's seed SEED + RUNS - 1 must fit
+    (["--seed", "4294967295", "--runs", "2"], "--seed: must be an integer in 0..4294967294"),
+    (["--seed", str(2**64)], "--seed: must be between 0 and 2**63 - 1"),
+    (["--td-target", "mean"], "--td-target: invalid choice: 'mean'"),
 ])
 def test_bad_study_flags_are_one_line_and_exit_2(flags, message, tmp_path, capsys):
     db = tmp_path / "bad.db"
-    assert main(["sharing", "study", *flags, "--db", str(db)]) == 2
+    try:
+        code = main(["sharing", "study", *flags, "--db", str(db)])
+    except SystemExit as exit_:  # argparse's refusals exit from the parser
+        code = exit_.code
+    assert code == 2
     err = capsys.readouterr().err.strip()
     assert message in err and err.count("\n") == 0 and "Traceback" not in err
     assert not db.exists()  # nothing written
+
+
+def test_a_figure_that_cannot_be_written_is_one_line_and_exit_2(smoke, tmp_path, capsys):
+    out = tmp_path / "curves.png"
+    out.mkdir()  # a directory where the picture should go
+    assert main(["sharing", "plot", "curves", "--db", str(smoke), "--out", str(out)]) == 2
+    err = capsys.readouterr().err.strip()
+    assert err == f"error: {out}: Is a directory"
 
 
 def test_the_table_and_the_figures_of_the_smoke_study(smoke, tmp_path, capsys):
@@ -203,7 +252,7 @@ def test_the_table_and_the_figures_of_the_smoke_study(smoke, tmp_path, capsys):
     finals = [chunks(smoke)[(i, 1)][0] for i in (0, 1)]
     assert row["type"] == "PS-PS" and row["runs"] == 2
     assert row["mean"] == pytest.approx(np.mean(finals)) and row["p"] is None
-    assert out["setting"] == "2,000 steps, B = 8, target period 100, adam"
+    assert out["setting"] == "2,000 steps, B = 8, target period 100, adam, TD target double"
     assert main(["sharing", "table", "--db", str(smoke), "--markdown"]) == 0
     header, rule, line = capsys.readouterr().out.splitlines()
     assert line == (f"| 2 | 3 × 3 × 1 | – | – | {row['mean']:+.3f} ± {row['std']:.3f} | – | – |")

@@ -1,6 +1,8 @@
 """The grid world's rules, each pinned by a hand-built state, and the JAX world held equal to its
 Python reference."""
 
+import zlib
+
 import numpy as np
 import pytest
 
@@ -313,7 +315,7 @@ CONFIGS.append(dict(task=3, window=9, history=5, swap_collides=False, clear_hist
 @pytest.mark.parametrize("kw", CONFIGS, ids=lambda kw: "-".join(f"{k}{v}" for k, v in kw.items()))
 def test_jax_world_equals_the_python_reference(kw):
     w, ref = world(**kw), ReferenceWorld(WorldConfig(**kw))
-    key = jax.random.key(sum(map(hash, map(str, kw.values()))) % 1000)
+    key = jax.random.key(zlib.crc32(repr(sorted(kw.items())).encode()) % 1000)  # fixed per case
     s, obs = w.reset(jax.random.fold_in(key, 0))
     rs = ref.reset(jax.random.fold_in(key, 0))
     np.testing.assert_array_equal(np.asarray(obs), rs[3])

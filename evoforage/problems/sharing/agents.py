@@ -27,8 +27,10 @@ come back together and are stored together):
 3. :func:`learn`: store the own transition (s_t, a_t, r_t, s_t+1), then the received message if
    there is one, both at the largest priority in the memory (or, option ``insert_priority="td"``,
    at |δ| + ε under the current networks); draw a mini-batch of ``batch_size`` by the learning
-   sampling; one gradient step on the mean squared double-DQN TD error; the drawn entries get
-   p = |δ| + ε; every ``target_period`` steps the target network becomes a copy of the online one.
+   sampling; one gradient step on the mean squared TD error (double DQN's, or with option
+   ``td_target="max"`` the thesis's Eq. 2.11 target: see :mod:`.dqn`); the drawn entries get
+   p = |δ| + ε, δ double DQN's; every ``target_period`` steps the target network becomes a copy
+   of the online one.
 
 The thesis gives no mini-batch size and no target period. The defaults are B = 8 and C = 100
 steps. B sets the study's budget (agent-steps per second fall with B: on 2 cores B = 32 costs
@@ -98,6 +100,7 @@ class AgentConfig:
     batch_size: int = 8
     target_period: int = 100
     insert_priority: str = "max"
+    td_target: str = "double"
 
     def __post_init__(self):
         if not self.hidden or any(int(h) < 1 for h in self.hidden):
@@ -122,6 +125,8 @@ class AgentConfig:
                 raise ValueError(f"{name} must be in [0, 1], not {getattr(self, name)!r}")
         if self.optimizer not in OPTIMIZERS:
             raise ValueError(f"optimizer must be one of {OPTIMIZERS}, not {self.optimizer!r}")
+        if self.td_target not in dqn.TD_TARGETS:
+            raise ValueError(f"td_target must be one of {dqn.TD_TARGETS}, not {self.td_target!r}")
         if self.insert_priority not in INSERT_PRIORITIES:
             raise ValueError(f"insert_priority must be one of {INSERT_PRIORITIES}, not {self.insert_priority!r}")
 
@@ -212,7 +217,7 @@ class Agent:
         slots = replay.sample(memory, key, cfg.batch_size, cfg.alpha, chance)
         batch = replay.gather(memory, slots)
         params, opt_state, delta = dqn.update(agent.params, agent.opt_state, agent.target, batch,
-                                              self.optimizer, cfg.gamma, cfg.leaky_slope)
+                                              self.optimizer, cfg.gamma, cfg.leaky_slope, cfg.td_target)
         memory = replay.update_priorities(memory, slots, delta, cfg.priority_epsilon)
         refresh = (jnp.asarray(step, jnp.int32) + 1) % cfg.target_period == 0
         target = jax.tree_util.tree_map(lambda new, old: jnp.where(refresh, new, old), params, agent.target)

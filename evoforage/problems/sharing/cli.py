@@ -8,7 +8,7 @@ import argparse
 import sys
 from pathlib import Path
 
-from evoforage.argtypes import positive_int
+from evoforage.argtypes import positive_int, seed
 from evoforage.errors import ConfigError
 
 DEFAULT_DB = "runs/sharing.db"
@@ -33,12 +33,17 @@ def register(sub) -> None:
     s.add_argument("--runs", type=positive_int, default=50, help="runs of each configuration (default 50)")
     s.add_argument("--steps", type=positive_int, default=50_000,
                    help="steps of each run, a multiple of 100 (default 50000)")
-    s.add_argument("--seed", type=positive_int, default=1,
-                   help="run i of every configuration has seed SEED + i (default 1)")
+    s.add_argument("--seed", type=seed, default=1,
+                   help="run i of every configuration has seed SEED + i, at most 2**32 - 1 "
+                        "(default 1)")
     s.add_argument("--batch-size", type=positive_int, default=8, dest="batch_size",
                    help="DQN mini-batch B; the thesis gives none (default 8)")
     s.add_argument("--target-period", type=positive_int, default=100, dest="target_period",
                    help="steps between target-network copies; the thesis gives none (default 100)")
+    s.add_argument("--td-target", choices=["double", "max"], default="double", dest="td_target",
+                   help="what the DQN learns on: double, the double-DQN TD error its priorities "
+                        "use (Schaul et al.); max, r + gamma max Q-target(s'), the thesis's "
+                        "Eq. 2.11 (default double)")
     s.add_argument("--heatmap-steps", type=int, default=5000, dest="heatmap_steps",
                    help="greedy steps of the trained agents for the heatmaps, 0 for none (default 5000)")
     s.add_argument("--chunk", type=positive_int, default=5000,
@@ -103,7 +108,7 @@ def plan_from_args(args):
     from .study import StudyPlan, parse_vision
 
     kwargs = {k: getattr(args, k) for k in ("runs", "steps", "seed", "batch_size",
-                                            "target_period", "heatmap_steps", "chunk")}
+                                            "target_period", "td_target", "heatmap_steps", "chunk")}
     if args.types:
         kwargs["types"] = _csv(str)(args.types)
     if args.vision:

@@ -12,9 +12,12 @@ The rules (the thesis's sections 2.4, 2.5 and 4.2, Tables 4.4 and 4.5):
   the next action and the target network Q̂ valuing it (γ = 0.9). A transition carries no
   end-of-episode flag (a message is [s, a, r, s'] only) and a run is one continuous episode in
   which agents respawn, so every target bootstraps.
-* The loss is the mean over the mini-batch of δ² (Eq. 2.11, the target held fixed); one update is
-  one optax step on it. The thesis gives the learning rate (3e-4) but not the optimiser; Adam is the
-  default, plain gradient descent (its Eq. 2.13) the option.
+* The loss is the mean over the mini-batch of the squared error of a target held fixed; one
+  update is one optax step on it. Which target (``td_target``): ``"double"`` (the default) learns
+  on the δ above, as Schaul et al.'s prioritised DQN does; ``"max"`` is the thesis's own
+  algorithm (section 2.5.2, Eq. 2.11) to the letter: it learns on y = r + γ max_a' Q̂(s', a')
+  while the priorities still get the double-DQN δ. The thesis gives the learning rate (3e-4)
+  but not the optimiser; Adam is the default, plain gradient descent (its Eq. 2.13) the option.
 * The target network is a copy of the online network, refreshed every C steps (section 2.4.1).
 * ε-greedy (section 2.2.5): with chance ε a uniformly drawn action, else argmax_a Q(s, a) (the
   first on ties); ε falls linearly from 1 to 0.05 over the first 200 steps and stays there.
@@ -66,23 +69,33 @@ def q_values(params: Params, observations: jax.Array, slope: float) -> jax.Array
     return x @ params.output
 
 
-def td_errors(params: Params, target: Params, batch: Transition, gamma: float, slope: float) -> jax.Array:
-    """float32 [B]: δ = r + γ Q̂(s', argmax_a' Q(s', a')) − Q(s, a), online ``params`` Q and
-    ``target`` Q̂."""
+TD_TARGETS = ("double", "max")
+
+
+def td_errors(params: Params, target: Params, batch: Transition, gamma: float, slope: float,
+              rule: str = "double") -> jax.Array:
+    """float32 [B]: y − Q(s, a) with online ``params`` Q and ``target`` Q̂, where y is
+    r + γ Q̂(s', argmax_a' Q(s', a')) (``rule="double"``) or r + γ max_a' Q̂(s', a') (``"max"``)."""
     q = q_values(params, batch.observation, slope)
     chosen = jnp.take_along_axis(q, batch.action[:, None], axis=1)[:, 0]
-    best_next = jnp.argmax(q_values(params, batch.next_observation, slope), axis=1)
     q_next = q_values(target, batch.next_observation, slope)
-    value_next = jnp.take_along_axis(q_next, best_next[:, None], axis=1)[:, 0]
+    if rule == "max":
+        value_next = jnp.max(q_next, axis=1)
+    else:
+        best_next = jnp.argmax(q_values(params, batch.next_observation, slope), axis=1)
+        value_next = jnp.take_along_axis(q_next, best_next[:, None], axis=1)[:, 0]
     y = batch.reward + jnp.float32(gamma) * jax.lax.stop_gradient(value_next)
     return y - chosen
 
 
-def loss(params: Params, target: Params, batch: Transition, gamma: float, slope: float):
-    """``(mean δ², δ)`` over the batch; the gradient flows through Q(s, a) only (the argmax is
-    piecewise constant and Q̂ is held fixed)."""
+def loss(params: Params, target: Params, batch: Transition, gamma: float, slope: float,
+         td_target: str = "double"):
+    """``(mean squared error, δ)`` over the batch: the error of ``td_target``'s target, and the
+    double-DQN δ for the priorities (the same numbers when ``td_target`` is ``"double"``). The
+    gradient flows through Q(s, a) only (the argmax is piecewise constant and Q̂ is held fixed)."""
     delta = td_errors(params, target, batch, gamma, slope)
-    return jnp.mean(delta ** 2), delta
+    error = delta if td_target == "double" else td_errors(params, target, batch, gamma, slope, td_target)
+    return jnp.mean(error ** 2), delta
 
 
 def make_optimizer(name: str, learning_rate: float) -> optax.GradientTransformation:
@@ -91,10 +104,12 @@ def make_optimizer(name: str, learning_rate: float) -> optax.GradientTransformat
 
 
 def update(params: Params, opt_state, target: Params, batch: Transition,
-           optimizer: optax.GradientTransformation, gamma: float, slope: float):
-    """One gradient step on the batch's loss: ``(params, opt_state, δ)``, δ from the networks
-    before the step (for the priorities)."""
-    (_, delta), grads = jax.value_and_grad(loss, has_aux=True)(params, target, batch, gamma, slope)
+           optimizer: optax.GradientTransformation, gamma: float, slope: float,
+           td_target: str = "double"):
+    """One gradient step on the batch's loss: ``(params, opt_state, δ)``, the double-DQN δ from
+    the networks before the step (for the priorities)."""
+    (_, delta), grads = jax.value_and_grad(loss, has_aux=True)(params, target, batch, gamma, slope,
+                                                               td_target)
     updates, opt_state = optimizer.update(grads, opt_state, params)
     return optax.apply_updates(params, updates), opt_state, delta
 

@@ -48,6 +48,7 @@ HELD_OUT_EPISODES = 10
 HELD_OUT_STEPS = 1000
 HELD_OUT_SCORED_STEPS = 200  # the thesis's window: the last 200 steps
 REFERENCE = "PS-None"
+MAX_SEEDS = 1000            # GP runs of each budget: a size limit, not a statistical one
 EQUAL_STEPS, EQUAL_WALL = "GP equal steps", "GP equal wall"
 
 
@@ -223,8 +224,8 @@ def compare(dqn_db, task: int, vision: str, seeds: int, gp_db, quiet: bool = Tru
 
     from .study import parse_vision
 
-    if seeds < 1:
-        raise ConfigError("--seeds", None, "", f"must be at least 1, not {seeds}")
+    if not 1 <= seeds <= MAX_SEEDS:
+        raise ConfigError("--seeds", None, "", f"must be in 1..{MAX_SEEDS}, not {seeds}")
     window, history = parse_vision(vision)
     vision = f"{window}x{history}"
     dqn = dqn_block(dqn_db, task, vision)  # every input checked before anything is written

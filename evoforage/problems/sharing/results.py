@@ -22,7 +22,7 @@ from evoforage.analysis.stats import ALPHA, holm, mann_whitney_p
 from evoforage.errors import StoreError
 
 from .layout import SIZE, TASK1_GOAL, TASK2_GOALS, wall_grid
-from .study import AGENT_TYPE_NAMES, VISIONS
+from .study import AGENT_TYPE_NAMES, VISIONS, setting_of
 
 REFERENCE = "PS-None"
 PRIORITISED = ("PS-PS", "PS-PUS", "PUS-PS")
@@ -89,8 +89,7 @@ def load_runs(db) -> list[LearnerRun]:
         last = parts[-1]
         try:
             world = config["run"]["world"]
-            setting = json.dumps({k: v for k, v in config.items()
-                                  if k not in ("execution", "index")}, sort_keys=True)
+            setting = json.dumps(setting_of(config), sort_keys=True)
             out.append(LearnerRun(
                 run_id=run_id, type=labels["type"], task=int(world["task"]),
                 window=int(world["window"]), history=int(world["history"]), seed=int(seed),
@@ -121,7 +120,7 @@ def _setting_text(runs: list[LearnerRun]) -> str:
     config = json.loads(runs[0].setting)
     agent = config["run"]["agent"]
     return (f"{config['steps']:,} steps, B = {agent['batch_size']}, target period "
-            f"{agent['target_period']}, {agent['optimizer']}")
+            f"{agent['target_period']}, {agent['optimizer']}, TD target {agent['td_target']}")
 
 
 def configurations(runs: list[LearnerRun]) -> dict[tuple, list[LearnerRun]]:

@@ -50,6 +50,12 @@ AGENT_TYPE_NAMES = ("PS-None", "PS-US", "PS-PS", "PS-PUS", "PUS-PS")
 VISIONS = ((3, 1), (3, 5), (9, 1), (9, 5))
 TASKS = (1, 2, 3)
 STRIDE = 100
+TD_TARGETS = ("double", "max")  # dqn.TD_TARGETS, without importing JAX
+MAX_SEED = 2**32 - 1  # a run's seed becomes its uint32 JAX key
+# Agent settings added after runs were first recorded, with the value those runs had: a recorded
+# configuration is read with them filled in, so an older database still resumes and pools with
+# the runs recorded since.
+ADDED_AGENT_SETTINGS = {"td_target": "double"}
 XLA_ONE_THREAD = "--xla_cpu_multi_thread_eigen=false intra_op_parallelism_threads=1"
 
 
@@ -74,6 +80,7 @@ class StudyPlan:
     seed: int = 1
     batch_size: int = 8      # AgentConfig's defaults (see .agents)
     target_period: int = 100
+    td_target: str = "double"
     heatmap_steps: int = 5000
     chunk: int = 5000
     workers: int = field(default_factory=lambda: len(os.sched_getaffinity(0)))
@@ -81,6 +88,7 @@ class StudyPlan:
 
     def __post_init__(self):
         limits = {"runs": (1, 10_000), "steps": (200, 10_000_000), "batch_size": (1, 50),
+                  "seed": (0, MAX_SEED + 1 - self.runs),
                   "target_period": (1, 10_000_000), "heatmap_steps": (0, 1_000_000),
                   "chunk": (STRIDE, 10_000_000), "workers": (1, 256)}
         for name, (low, high) in limits.items():
@@ -92,6 +100,9 @@ class StudyPlan:
             if getattr(self, name) % STRIDE:
                 raise ConfigError(f"--{name}", None, "", f"must be a multiple of the curves' "
                                   f"stride {STRIDE}, not {getattr(self, name)}")
+        if self.td_target not in TD_TARGETS:
+            raise ConfigError("--td-target", None, "", f"must be one of {', '.join(TD_TARGETS)}, "
+                              f"not {self.td_target!r}")
         if self.group is not None and not (isinstance(self.group, int) and 1 <= self.group <= 1000):
             raise ConfigError("--group", None, "", f"must be an integer in 1..1000, not {self.group!r}")
         for t in self.types:
@@ -133,7 +144,8 @@ def run_config(plan: StudyPlan, agent_type: str, window: int, history: int, task
 
     config = RunConfig(world=WorldConfig(task=task, window=window, history=history),
                        agent_type=agent_type,
-                       agent=AgentConfig(batch_size=plan.batch_size, target_period=plan.target_period),
+                       agent=AgentConfig(batch_size=plan.batch_size, target_period=plan.target_period,
+                                         td_target=plan.td_target),
                        stride=STRIDE)
     out = asdict(config)
     out["agent"]["hidden"] = list(out["agent"]["hidden"])
@@ -145,13 +157,26 @@ def labels_of(agent_type: str, window: int, history: int, task: int) -> dict:
             "history": f"H{history}"}
 
 
+def upgraded(config: dict) -> dict:
+    """A recorded run configuration with :data:`ADDED_AGENT_SETTINGS` filled in where missing."""
+    agent = config.get("run", {}).get("agent") if isinstance(config.get("run"), dict) else None
+    if not isinstance(agent, dict) or ADDED_AGENT_SETTINGS.keys() <= agent.keys():
+        return config
+    return {**config, "run": {**config["run"], "agent": {**ADDED_AGENT_SETTINGS, **agent}}}
+
+
+def setting_of(config: dict) -> dict:
+    """Everything of a recorded configuration that changes a run's result but its index: what
+    must be equal for runs to be pooled as one configuration."""
+    return {k: v for k, v in upgraded(config).items() if k not in ("execution", "index")}
+
+
 def _match_key(config: dict, index: int, seed: int) -> tuple:
-    """What makes two runs the same run: the configuration (without ``execution``), the index
-    and the seed (a study rerun with another ``--seed`` adds runs rather than finding them done)."""
+    """What makes two runs the same run: the setting, the index and the seed (a study rerun with
+    another ``--seed`` adds runs rather than finding them done)."""
     from evoforage.store.db import config_fingerprint
 
-    return config_fingerprint({k: v for k, v in config.items()
-                               if k not in ("execution", "index")}), index, seed
+    return config_fingerprint(setting_of(config)), index, seed
 
 
 def _run_config_object(config: dict):
