@@ -172,6 +172,24 @@ def test_runs_recorded_before_the_td_target_setting_resume_and_pool_as_double(sm
     assert "was run under two settings" in capsys.readouterr().err
 
 
+@pytest.mark.parametrize("damage", ["json_set(config_json, '$.run.agent', json('[]'))",
+                                    "json_remove(config_json, '$.run.agent.optimizer')",
+                                    "json_set(config_json, '$.steps', 'many')"])
+def test_a_tampered_run_configuration_is_one_line_and_exit_2(smoke, tmp_path, capsys, damage):
+    import shutil
+
+    db = tmp_path / "tampered.db"
+    shutil.copy(smoke, db)
+    with sqlite3.connect(db) as conn:
+        conn.execute(f"UPDATE runs SET config_json = {damage} WHERE run_id = 2")
+    capsys.readouterr()
+    for argv in (["sharing", "table"], ["sharing", "plot", "curves", "--out", str(tmp_path / "c.png")]):
+        assert main([*argv, "--db", str(db)]) == 2
+        err = capsys.readouterr().err.strip()
+        assert err.count("\n") == 0 and "run 2: its rows are not a DQN study run" in err, err
+    assert not (tmp_path / "c.png").exists()
+
+
 def test_an_altered_state_file_is_refused_before_it_is_used(tmp_path, capsys):
     db = tmp_path / "s.db"
     args = [*SMOKE[:-1], "--db", str(db), "--workers", "1"]

@@ -76,13 +76,15 @@ def td_errors(params: Params, target: Params, batch: Transition, gamma: float, s
               rule: str = "double") -> jax.Array:
     """float32 [B]: y − Q(s, a) with online ``params`` Q and ``target`` Q̂, where y is
     r + γ Q̂(s', argmax_a' Q(s', a')) (``rule="double"``) or r + γ max_a' Q̂(s', a') (``"max"``)."""
+    if rule not in TD_TARGETS:
+        raise ValueError(f"rule must be one of {TD_TARGETS}, not {rule!r}")
     q = q_values(params, batch.observation, slope)
     chosen = jnp.take_along_axis(q, batch.action[:, None], axis=1)[:, 0]
-    q_next = q_values(target, batch.next_observation, slope)
     if rule == "max":
-        value_next = jnp.max(q_next, axis=1)
+        value_next = jnp.max(q_values(target, batch.next_observation, slope), axis=1)
     else:
         best_next = jnp.argmax(q_values(params, batch.next_observation, slope), axis=1)
+        q_next = q_values(target, batch.next_observation, slope)
         value_next = jnp.take_along_axis(q_next, best_next[:, None], axis=1)[:, 0]
     y = batch.reward + jnp.float32(gamma) * jax.lax.stop_gradient(value_next)
     return y - chosen

@@ -90,6 +90,7 @@ def load_runs(db) -> list[LearnerRun]:
         try:
             world = config["run"]["world"]
             setting = json.dumps(setting_of(config), sort_keys=True)
+            describe_setting(setting)  # every setting the table and figures name is there
             out.append(LearnerRun(
                 run_id=run_id, type=labels["type"], task=int(world["task"]),
                 window=int(world["window"]), history=int(world["history"]), seed=int(seed),
@@ -117,7 +118,12 @@ def _check_settings(runs: list[LearnerRun], db) -> None:
 
 
 def _setting_text(runs: list[LearnerRun]) -> str:
-    config = json.loads(runs[0].setting)
+    return describe_setting(runs[0].setting)
+
+
+def describe_setting(setting: str) -> str:
+    """The settings a run's figures and table name, from its :attr:`LearnerRun.setting`."""
+    config = json.loads(setting)
     agent = config["run"]["agent"]
     return (f"{config['steps']:,} steps, B = {agent['batch_size']}, target period "
             f"{agent['target_period']}, {agent['optimizer']}, TD target {agent['td_target']}")

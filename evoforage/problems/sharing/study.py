@@ -88,7 +88,6 @@ class StudyPlan:
 
     def __post_init__(self):
         limits = {"runs": (1, 10_000), "steps": (200, 10_000_000), "batch_size": (1, 50),
-                  "seed": (0, MAX_SEED + 1 - self.runs),
                   "target_period": (1, 10_000_000), "heatmap_steps": (0, 1_000_000),
                   "chunk": (STRIDE, 10_000_000), "workers": (1, 256)}
         for name, (low, high) in limits.items():
@@ -96,6 +95,10 @@ class StudyPlan:
             if not isinstance(value, int) or not low <= value <= high:
                 raise ConfigError(f"--{name.replace('_', '-')}", None, "",
                                   f"must be an integer in {low}..{high}, not {value!r}")
+        # the last run's seed, seed + runs - 1, must fit its uint32 JAX key
+        if not isinstance(self.seed, int) or not 0 <= self.seed <= MAX_SEED + 1 - self.runs:
+            raise ConfigError("--seed", None, "", f"must be an integer in "
+                              f"0..{MAX_SEED + 1 - self.runs}, not {self.seed!r}")
         for name in ("steps", "chunk"):
             if getattr(self, name) % STRIDE:
                 raise ConfigError(f"--{name}", None, "", f"must be a multiple of the curves' "
