@@ -199,7 +199,7 @@ def test_study_projection_is_the_study_s_agent_steps_over_the_rate():
         5 * 3 * 2 * 2000 * 4 / 10_000 / 3600)
 
 
-def test_bench_learners_times_each_vision_and_projects_the_study(capsys):
+def test_bench_times_the_dqn_agents_at_each_vision_and_projects_the_study(capsys):
     assert run_cli(["bench", "--problem", "sharing", "--vision", "3x1",
                     "--groups", "1", "--steps", "100", "--json"]) == 0
     out = json.loads(capsys.readouterr().out)
