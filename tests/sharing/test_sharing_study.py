@@ -6,6 +6,7 @@ from __future__ import annotations
 
 import json
 import os
+import shutil
 import signal
 import sqlite3
 import subprocess
@@ -140,8 +141,6 @@ def test_a_killed_study_resumes_to_the_uninterrupted_result_and_its_workers_die(
 
 
 def test_runs_recorded_before_the_td_target_setting_resume_and_pool_as_double(smoke, tmp_path, capsys):
-    import shutil
-
     from evoforage.problems.sharing.results import load_runs
 
     db = tmp_path / "old.db"
@@ -176,8 +175,6 @@ def test_runs_recorded_before_the_td_target_setting_resume_and_pool_as_double(sm
                                     "json_remove(config_json, '$.run.agent.optimizer')",
                                     "json_set(config_json, '$.steps', 'many')"])
 def test_a_tampered_run_configuration_is_one_line_and_exit_2(smoke, tmp_path, capsys, damage):
-    import shutil
-
     db = tmp_path / "tampered.db"
     shutil.copy(smoke, db)
     with sqlite3.connect(db) as conn:
