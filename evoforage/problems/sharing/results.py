@@ -341,8 +341,8 @@ def plot_curves(runs: list[LearnerRun]):
             ax.set_ylabel("moving-average reward (200 steps)")
             ax.grid(alpha=0.3)
             ax.legend(fontsize=7, loc="lower right")
-    _suptitle(fig, "Learning curves of the DQN agents (mean over runs, band: interquartile "
-                   "range)\n" + _setting_text(runs))
+    _suptitle(fig, "DQN learning curves (mean over runs, band: interquartile range)\n"
+              + _setting_text(runs))
     fig.tight_layout()
     return fig
 
