@@ -21,6 +21,8 @@ def _csv(kind):
 
 
 def register(sub) -> None:
+    from .study import TD_TARGETS  # JAX-free
+
     s = sub.add_parser(
         "study", help="the thesis's study of the DQN agents into a run database",
         description="Every agent type x vision x task, RUNS runs of STEPS steps, into the run "
@@ -40,7 +42,7 @@ def register(sub) -> None:
                    help="DQN mini-batch B; the thesis gives none (default 8)")
     s.add_argument("--target-period", type=positive_int, default=100, dest="target_period",
                    help="steps between target-network copies; the thesis gives none (default 100)")
-    s.add_argument("--td-target", choices=["double", "max"], default="double", dest="td_target",
+    s.add_argument("--td-target", choices=TD_TARGETS, default="double", dest="td_target",
                    help="what the DQN learns on: double, the double-DQN TD error its priorities "
                         "use (Schaul et al.); max, r + gamma max Q-target(s'), the thesis's "
                         "Eq. 2.11 (default double)")

@@ -117,10 +117,6 @@ def _check_settings(runs: list[LearnerRun], db) -> None:
                              f"its own database")
 
 
-def _setting_text(runs: list[LearnerRun]) -> str:
-    return describe_setting(runs[0].setting)
-
-
 def describe_setting(setting: str) -> str:
     """The settings a run's figures and table name, from its :attr:`LearnerRun.setting`."""
     config = json.loads(setting)
@@ -177,7 +173,7 @@ def table(runs: list[LearnerRun]) -> dict:
                          "mean": float(np.mean(values)),
                          "std": float(np.std(values, ddof=1)) if len(values) > 1 else math.nan,
                          "p": pvalues.get(ty), "significant": significant.get(ty)})
-    return {"rows": rows, "setting": _setting_text(runs), "alpha": ALPHA}
+    return {"rows": rows, "setting": describe_setting(runs[0].setting), "alpha": ALPHA}
 
 
 def markdown_table(out: dict) -> str:
@@ -342,7 +338,7 @@ def plot_curves(runs: list[LearnerRun]):
             ax.grid(alpha=0.3)
             ax.legend(fontsize=7, loc="lower right")
     _suptitle(fig, "DQN learning curves (mean over runs, band: interquartile range)\n"
-              + _setting_text(runs))
+              + describe_setting(runs[0].setting))
     fig.tight_layout()
     return fig
 
@@ -375,7 +371,7 @@ def plot_threshold(runs: list[LearnerRun], task: int = 1, vision: str = "3x1"):
     # no-break spaces: the wrap keeps "task 2" and "9 x 9 x 5" whole
     _suptitle(fig, f"Best and worst agent of each run (first and last to exceed 0.1), "
                    f"task\u00a0{task}, {n}\u00a0x\u00a0{n}\u00a0x\u00a0{h}, mean over runs\n"
-                   f"{_setting_text(runs)}")
+                   f"{describe_setting(runs[0].setting)}")
     fig.tight_layout()
     return fig
 
@@ -420,6 +416,6 @@ def plot_heatmaps(runs: list[LearnerRun], agent_type: str = REFERENCE):
             fig.colorbar(image, ax=ax, fraction=0.046, pad=0.04, label="share of visits")
     _suptitle(fig, f"Where the trained {agent_type} agents stand after each greedy step "
                    f"(learning off; walls grey; the goal cell x is never occupied after a step, "
-                   f"an agent that reaches it respawns)\n" + _setting_text(runs))
+                   f"an agent that reaches it respawns)\n" + describe_setting(runs[0].setting))
     fig.tight_layout()
     return fig
