@@ -105,30 +105,36 @@ def cmd_sweep(args) -> int:
     store = RunStore(args.db)
     summaries = []
     plan = sweep_plan(store, plugin, experiments)
-    for k, (exp, run) in enumerate(plan, 1):
-        if args.workers:
-            exp = exp.model_copy(update={"executor": exp.executor.model_copy(
-                update={"workers": args.workers})})
-        labels = plugin.labels(exp)
-        label = f"[{k}/{len(plan)}] " + " ".join(labels.values()) + f" seed {exp.seed}"
-        if run is not None and run["status"] == "finished":
-            print(f"{label}: finished before (run {run['run_id']}), skipped", file=sys.stderr)
-            summaries.append(summarise_run(store, run["run_id"]).to_dict())
-            continue
-        resume = run is not None
-        run_id = run["run_id"] if resume else create_run(store, plugin, exp)
-        print(f"{label}: {'resuming' if resume else 'starting'} run {run_id}", file=sys.stderr)
-        try:
+    run_id = None  # the run in hand; None between runs
+    try:  # an interrupt anywhere in the loop, inside a run or between two, says how to resume
+        for k, (exp, run) in enumerate(plan, 1):
+            if args.workers:
+                exp = exp.model_copy(update={"executor": exp.executor.model_copy(
+                    update={"workers": args.workers})})
+            labels = plugin.labels(exp)
+            label = f"[{k}/{len(plan)}] " + " ".join(labels.values()) + f" seed {exp.seed}"
+            if run is not None and run["status"] == "finished":
+                print(f"{label}: finished before (run {run['run_id']}), skipped",
+                      file=sys.stderr)
+                summaries.append(summarise_run(store, run["run_id"]).to_dict())
+                continue
+            resume = run is not None
+            run_id = run["run_id"] if resume else create_run(store, plugin, exp)
+            print(f"{label}: {'resuming' if resume else 'starting'} run {run_id}",
+                  file=sys.stderr)
             summary = evolve_with_progress(plugin.make_problem(exp), exp.gp, store, run_id,
                                            exp.executor, seed=exp.seed, resume=resume,
                                            quiet=args.quiet, study=(k - 1, len(plan), label),
                                            teams=plugin.has_teams)
-        except KeyboardInterrupt:
-            store.close()
-            print(f"interrupted: run the same command again to resume the study at run "
-                  f"{run_id}", file=sys.stderr)
-            return 130
-        summaries.append(summary.to_dict())
+            summaries.append(summary.to_dict())
+            run_id = None
+    except KeyboardInterrupt:
+        store.close()
+        at = f" at run {run_id}" if run_id is not None else \
+            f" ({len(summaries)} of {len(plan)} runs finished)"
+        print(f"interrupted: run the same command again to resume the study{at}",
+              file=sys.stderr)
+        return 130
     store.close()
     ids = [s["run_id"] for s in summaries]
     table = plugin.study_table(args.db, ids)

@@ -80,7 +80,7 @@ def test_a_sweep_stopped_by_sigterm_says_how_to_resume_and_resumes(tmp_path, cap
     import time
 
     study, db = write_study(tmp_path), tmp_path / "s.db"
-    study.write_text(study.read_text().replace("generations: 2", "generations: 6"))
+    study.write_text(study.read_text().replace("generations: 2", "generations: 30"))
     with (tmp_path / "err").open("w") as err:
         proc = subprocess.Popen([sys.executable, "-m", "evoforage.cli", "sweep", str(study),
                                  "--db", str(db), "--quiet"], stdout=subprocess.DEVNULL,
@@ -97,10 +97,41 @@ def test_a_sweep_stopped_by_sigterm_says_how_to_resume_and_resumes(tmp_path, cap
         os.kill(proc.pid, signal.SIGTERM)
         assert proc.wait(timeout=60) == 130
     lines = (tmp_path / "err").read_text().strip().splitlines()
-    assert lines[-1] == "interrupted: run the same command again to resume the study at run 1"
     conn = sqlite3.connect(db)
-    assert conn.execute("SELECT run_id, status FROM runs").fetchall() == [(1, "interrupted")]
+    # mostly inside run 1; on a loaded machine run 1 may have finished and the signal land
+    # between two runs, which has its own line (the test below)
+    if conn.execute("SELECT status FROM runs WHERE run_id=1").fetchone()[0] == "interrupted":
+        assert lines[-1] == "interrupted: run the same command again to resume the study at run 1"
+    else:
+        assert lines[-1].startswith("interrupted: run the same command again to resume the "
+                                    "study (1 of 4 runs finished)"), lines[-1]
+    assert "running" not in {s for (s,) in conn.execute("SELECT status FROM runs")}
     assert main(["sweep", str(study), "--db", str(db), "--quiet"]) == 0
     assert "resuming run 1" in capsys.readouterr().err
     assert conn.execute("SELECT status, generations_done FROM runs").fetchall() == \
-        [("finished", 6)] * 4
+        [("finished", 30)] * 4
+
+
+def test_a_sweep_interrupted_between_two_runs_says_how_to_resume(tmp_path, capsys, monkeypatch):
+    import evoforage.driver as driver
+
+    study, db = write_study(tmp_path), tmp_path / "s.db"
+    create_run, calls = driver.create_run, []
+
+    def interrupted_at_the_second(*args):  # Ctrl-C after run 1 finished, before run 2 exists
+        calls.append(1)
+        if len(calls) == 2:
+            raise KeyboardInterrupt
+        return create_run(*args)
+
+    monkeypatch.setattr(driver, "create_run", interrupted_at_the_second)
+    assert main(["sweep", str(study), "--db", str(db), "--quiet"]) == 130
+    err = capsys.readouterr().err.strip().splitlines()
+    assert err[-1] == ("interrupted: run the same command again to resume the study "
+                       "(1 of 4 runs finished)")
+    conn = sqlite3.connect(db)
+    assert conn.execute("SELECT run_id, status FROM runs").fetchall() == [(1, "finished")]
+    monkeypatch.setattr(driver, "create_run", create_run)
+    assert main(["sweep", str(study), "--db", str(db), "--quiet"]) == 0
+    assert "finished before (run 1), skipped" in capsys.readouterr().err
+    assert conn.execute("SELECT status FROM runs").fetchall() == [("finished",)] * 4
