@@ -97,15 +97,10 @@ def test_a_sweep_stopped_by_sigterm_says_how_to_resume_and_resumes(tmp_path, cap
         os.kill(proc.pid, signal.SIGTERM)
         assert proc.wait(timeout=60) == 130
     lines = (tmp_path / "err").read_text().strip().splitlines()
+    # 30 generations: the kill lands inside run 1 (between two runs: the test below)
+    assert lines[-1] == "interrupted: run the same command again to resume the study at run 1"
     conn = sqlite3.connect(db)
-    # mostly inside run 1; on a loaded machine run 1 may have finished and the signal land
-    # between two runs, which has its own line (the test below)
-    if conn.execute("SELECT status FROM runs WHERE run_id=1").fetchone()[0] == "interrupted":
-        assert lines[-1] == "interrupted: run the same command again to resume the study at run 1"
-    else:
-        assert lines[-1].startswith("interrupted: run the same command again to resume the "
-                                    "study (1 of 4 runs finished)"), lines[-1]
-    assert "running" not in {s for (s,) in conn.execute("SELECT status FROM runs")}
+    assert conn.execute("SELECT run_id, status FROM runs").fetchall() == [(1, "interrupted")]
     assert main(["sweep", str(study), "--db", str(db), "--quiet"]) == 0
     assert "resuming run 1" in capsys.readouterr().err
     assert conn.execute("SELECT status, generations_done FROM runs").fetchall() == \
