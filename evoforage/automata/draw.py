@@ -181,8 +181,14 @@ def layout_panel(node, nodes) -> Panel:
         sug = SugiyamaLayout(graph_core(list(vertices.values()), part_edges))
         sug.xspace, sug.yspace = 4.0, 14.0
         sug.dw, sug.dh = 6.0, 6.0  # a long edge's bend points: thin, not a median box
-        root = node.start if node.start in vertices else part[0]
-        sug.init_all(roots=[vertices[root]])
+        root = vertices[node.start if node.start in vertices else part[0]]
+        # the layers start at the start state and at each state no rule leads to (in index
+        # order, so the picture is the same every run); an edge into the start from a state
+        # it does not reach is turned, as a cycle's are, so the start stays on the top layer
+        roots = [root] + [v for i, v in vertices.items() if v is not root and not v.e_in()]
+        sug.g.get_scs_with_feedback(roots)
+        turned = [e for e in part_edges if e.feedback or e.v[1] is root]
+        sug.init_all(roots=roots, inverted_edges=turned)
         sug.draw(1)
         shift = x_offset - min(v.view.xy[0] - v.view.w / 2 for v in vertices.values())
         for i, v in vertices.items():

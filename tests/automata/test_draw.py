@@ -10,6 +10,31 @@ from evoforage.automata.draw import COLUMN_INCHES, draw_hierarchy, layout_panel,
 from evoforage.problems.foraging.automata.vocabulary import build_hierarchy, load_automaton
 
 
+#: a state no rule leads to ("lost") with rules of its own, one of them into the start
+ORPHAN = """
+name: orphan
+start: ahead
+states:
+  ahead:
+    behaviour: Forward
+    transitions:
+      - if TimeInState >= 5: done
+  lost:
+    behaviour: RotateLeft(0.5)
+    transitions:
+      - if CanSee(resource): ahead
+      - if TimeInState >= 12: done
+  done:
+    behaviour: Done
+"""
+
+
+def orphan_hierarchy(tmp_path):
+    path = tmp_path / "orphan.yaml"
+    path.write_text(ORPHAN)
+    return build_hierarchy(load_automaton(path))
+
+
 def hierarchies():
     return [build_hierarchy(load_automaton("forager")),
             build_hierarchy(load_automaton("goto"), args=("resource",))]
@@ -26,9 +51,9 @@ def on_border(box, point, tol=1e-6) -> bool:
     return inside and edge
 
 
-@pytest.mark.parametrize("which", [0, 1])
-def test_labels_sit_on_their_own_edges_and_no_box_covers_another(which):
-    nodes = hierarchies()[which]
+@pytest.mark.parametrize("which", [0, 1, "orphan"])
+def test_labels_sit_on_their_own_edges_and_no_box_covers_another(which, tmp_path):
+    nodes = orphan_hierarchy(tmp_path) if which == "orphan" else hierarchies()[which]
     for node in panels_of(nodes):
         panel = layout_panel(node, nodes)
         boxes = panel.boxes
@@ -61,3 +86,15 @@ def test_the_picture_is_one_column_wide_and_the_same_every_run(tmp_path):
     assert width == round(COLUMN_INCHES * 300)
     assert height > width  # three panels stacked in the column
     assert a == b
+
+
+def test_a_state_no_rule_reaches_is_drawn_and_the_start_stays_on_top(tmp_path):
+    nodes = orphan_hierarchy(tmp_path)
+    (node,) = panels_of(nodes)
+    panel = layout_panel(node, nodes)
+    states = panel.boxes[:len(node.automaton.state_names)]
+    start = states[node.start]
+    assert all(start.y - start.h / 2 <= b.y - b.h / 2 + 1e-6 for b in panel.boxes)
+    draw_hierarchy(nodes, str(tmp_path / "a.png"))
+    draw_hierarchy(nodes, str(tmp_path / "b.png"))
+    assert (tmp_path / "a.png").read_bytes() == (tmp_path / "b.png").read_bytes()
