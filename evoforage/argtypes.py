@@ -133,6 +133,31 @@ def check_png(output, inputs=(), flag: str = "-o") -> None:
     check_writable(output, inputs, flag)
 
 
+def add_world_flags(parser, tasks: str, most_seeds: int, seeds: int = 5) -> None:
+    """The ``task`` argument (a task file, or one of the shipped ``tasks``), ``--seeds``,
+    ``--seed`` and ``--steps`` of a command that plays a task file's world over seeds; read
+    back by :func:`world_options`."""
+    parser.add_argument("task", nargs="?", default=None, metavar="TASK.yaml",
+                        help=f"task file, or a shipped task ({tasks})")
+    parser.add_argument("--seeds", default=seeds,
+                        help=f"number of seeds, 1 .. {most_seeds} (default {seeds})")
+    parser.add_argument("--seed", default=0, help="first seed, 0 .. 2**63-1 (default 0)")
+    parser.add_argument("--steps", default=None, help="steps per episode (default: the task's)")
+
+
+def world_options(args, load_task, max_seeds: int, max_steps: int, min_steps: int = 1):
+    """A handler's seeds, world and horizon, checked before any work: ``--seeds``/``--seed``
+    (:func:`seed_range`), the ``-o`` picture (:func:`check_png`; the task file is its
+    input), ``--task`` (read by ``load_task``) and ``--steps`` (``min_steps .. max_steps``;
+    default the task's own). Returns (seeds, task, steps)."""
+    seeds = list(seed_range(args.seeds, args.seed, max_seeds))
+    check_png(args.output, [args.task])
+    task = load_task(args.task)
+    steps = (task.steps if args.steps is None
+             else int_option(args.steps, "--steps", min_steps, max_steps))
+    return seeds, task, steps
+
+
 def float_option(value, flag: str, lo: float, hi: float) -> float:
     """A number in ``lo .. hi`` given to ``flag``, for a handler that parses its own flags."""
     try:

@@ -20,8 +20,8 @@ import time
 from typing import Any
 
 from evoforage.analysis.stats import mean_pm
-from evoforage.argtypes import (BadInput, add_output_argument, check_png, float_option,
-                                int_option, seed_range)
+from evoforage.argtypes import (BadInput, add_output_argument, add_world_flags, float_option,
+                                world_options)
 
 MAX_SEEDS = 1000
 MAX_GRID_CELLS = 4_000_000
@@ -44,11 +44,7 @@ def register(subparsers: Any) -> argparse.ArgumentParser:
                                    "discretised to the grid, on the same seeds: food "
                                    "delivered, the trail both ways, beacons against marked "
                                    "cells, and rank tests.")
-    g.add_argument("task", nargs="?", default=None, metavar="TASK.yaml",
-                   help="beacon task file, or a shipped one (default, open, small, explore)")
-    g.add_argument("--seeds", default=5, help=f"number of seeds, 1 .. {MAX_SEEDS} (default 5)")
-    g.add_argument("--seed", default=0, help="first seed, 0 .. 2**63-1 (default 0)")
-    g.add_argument("--steps", default=None, help="steps per episode (default: the task's)")
+    add_world_flags(g, "a beacon task: default, open, small, explore", MAX_SEEDS)
     g.add_argument("--cell", default=1.0, help="the grid's cell size in world units, 0.1 .. "
                                                "100 (default 1)")
     g.add_argument("--models", default="demo,utility", help="grid models, comma-separated: "
@@ -92,11 +88,7 @@ def cmd_beacons_grid(args: argparse.Namespace) -> int:
     from .beacons_grid import grid_task
 
     try:
-        seeds = list(seed_range(args.seeds, args.seed, MAX_SEEDS))
-        check_png(args.output, [args.task])
-        task = load_task(args.task)
-        steps = task.steps if args.steps is None else int_option(args.steps, "--steps", 1,
-                                                                 MAX_STEPS)
+        seeds, task, steps = world_options(args, load_task, MAX_SEEDS, MAX_STEPS)
         cell = float_option(args.cell, "--cell", 0.1, 100.0)
         models = _models(args.models)
         g = grid_cells(task, cell)

@@ -1,7 +1,8 @@
 """What an experiment is and how its settings are layered: the fields every experiment has
 (:class:`ExperimentBase`), the one layering of preset, experiment file and flags
-(:func:`layered_settings`), and the default study file (a grid crossed with seeds,
-:func:`default_study`). Used by the plugin contract's default hooks and by the problems' own
+(:func:`layered_settings`), the default study file (a grid crossed with seeds,
+:func:`default_study`), and the flags and fields of a problem that evolves in a task file's
+world (:func:`add_world_arguments`, :func:`task_loader`). Used by the plugin contract's default hooks and by the problems' own
 resolvers. Tests: ``tests/test_sweep.py`` and ``tests/test_plugin_contract.py``.
 """
 
@@ -11,15 +12,21 @@ import itertools
 from pathlib import Path
 from typing import Any
 
-from pydantic import BaseModel, ConfigDict, Field
+from pydantic import BaseModel, BeforeValidator, ConfigDict, Field
 
-from evoforage.argtypes import MAX_SEED, SEED_DEFAULT
+from evoforage.argtypes import MAX_SEED, SEED_DEFAULT, bounded_int
 from evoforage.config import ConfigError, LoadedYaml, executor_settings, load_yaml, validate
 from evoforage.engine.algorithm import GPParams
 from evoforage.engine.evaluators import ExecutorConfig
 
-__all__ = ["ExperimentBase", "default_study", "generic_overrides", "layered_settings",
-           "load_experiment_file", "merge_settings", "study_seeds"]
+__all__ = ["MAX_HORIZON", "MAX_WORLDS", "ExperimentBase", "add_world_arguments",
+           "default_study", "generic_overrides", "layered_settings", "load_experiment_file",
+           "merge_settings", "study_seeds", "task_loader"]
+
+#: the longest horizon of an evaluation in a task file's world (steps)
+MAX_HORIZON = 1_000_000
+#: the most worlds each individual meets a generation
+MAX_WORLDS = 1000
 
 
 class ExperimentBase(BaseModel):
@@ -146,3 +153,32 @@ def default_study(plugin, loaded: LoadedYaml) -> tuple[str, list]:
             data = merge_settings(base.model_dump(), study.settings)
             experiments.append(validate(plugin.experiment_model, data, loaded, ("settings",)))
     return study.name, experiments
+
+
+def add_world_arguments(parser, shipped: str) -> None:
+    """``--task``, ``--steps`` and ``--seeds`` of a problem whose individuals are played in a
+    task file's world; ``shipped`` lists the shipped tasks for the help."""
+    parser.add_argument("--task", metavar="TASK.yaml",
+                        help=f"the world: a task file or a shipped task ({shipped}); default: "
+                             "the preset's")
+    parser.add_argument("--steps", type=bounded_int(1, MAX_HORIZON),
+                        help=f"horizon of each evaluation, 1 .. {MAX_HORIZON} (default: the "
+                             "preset's)")
+    parser.add_argument("--seeds", type=bounded_int(1, MAX_WORLDS),
+                        help=f"worlds per individual and generation, 1 .. {MAX_WORLDS} "
+                             "(default: the preset's)")
+
+
+def task_loader(load_task) -> BeforeValidator:
+    """A task field's validator: a string is a task file or a shipped task's name, read by
+    ``load_task``, whose refusal becomes the field's error; anything else is validated as the
+    task's fields."""
+    def load(value):
+        if isinstance(value, str):
+            try:
+                return load_task(value)
+            except (ConfigError, OSError) as err:
+                raise ValueError(str(err)) from None
+        return value
+
+    return BeforeValidator(load)

@@ -3,8 +3,8 @@ and benchmark, and GP-evolved ant moves (``evoforage evolve --problem ants``).""
 
 from __future__ import annotations
 
-from evoforage.argtypes import bounded_int
 from evoforage.problems import ProblemPlugin
+from evoforage.problems.settings import add_world_arguments
 from evoforage.problems.stored import best_recorded
 from evoforage.problems.ants.problem import PRESETS, AntsExperiment, AntsProblem
 
@@ -18,17 +18,9 @@ class AntsPlugin(ProblemPlugin):
     default_preset = "quick"
 
     def add_arguments(self, parser) -> None:
-        parser.add_argument("--task", metavar="TASK.yaml",
-                            help="the world: a task file or a shipped task (default, small, "
-                                 "one-pheromone; utility, utility-trail, ...: the utility "
-                                 "model, whose own primitive set the trees then use); "
-                                 "default: the preset's")
-        parser.add_argument("--steps", type=bounded_int(1, 1_000_000),
-                            help="horizon of each evaluation, 1 .. 1000000 (default: the "
-                                 "preset's)")
-        parser.add_argument("--seeds", type=bounded_int(1, 1000),
-                            help="worlds per individual and generation, 1 .. 1000 (default: "
-                                 "the preset's)")
+        add_world_arguments(parser, "default, small, one-pheromone; utility, utility-trail, "
+                                    "...: the utility model, whose own primitive set the "
+                                    "trees then use")
 
     def labels(self, exp: AntsExperiment) -> dict[str, str]:
         return {"task": exp.task.name}

@@ -13,14 +13,15 @@ compared fairly.
 
 from __future__ import annotations
 
+from typing import Annotated
 
 import numpy as np
-from pydantic import Field, field_validator
+from pydantic import Field
 
 from evoforage.engine.records import EvaluationRecord, GenerationRecords, assign_each_alone
 from evoforage.engine.rng import evaluation_seed
-from evoforage.errors import ConfigError
 from evoforage.problems import ExperimentBase
+from evoforage.problems.settings import MAX_HORIZON, MAX_WORLDS, task_loader
 from evoforage.primitives.ants import build_pset, build_utility_pset
 
 from .config import AntsTask, load_task
@@ -42,21 +43,11 @@ class AntsExperiment(ExperimentBase):
     """A resolved ants evolution, as stored in the run database (the task in full, so a run
     replays without its task file)."""
 
-    task: AntsTask = Field(default_factory=AntsTask, description="the world: a task file, a "
-                           "shipped task's name (default, small, one-pheromone, utility, ...) or its fields")
-    steps: int = Field(2000, ge=1, le=1_000_000, description="horizon of each evaluation")
-    seeds: int = Field(1, ge=1, le=1000, description="worlds per individual and generation")
-
-    @field_validator("task", mode="before")
-    @classmethod
-    def _load(cls, value):
-        if isinstance(value, str):
-            try:
-                return load_task(value)
-            except (ConfigError, OSError) as err:
-                raise ValueError(str(err)) from None
-        return value
-
+    task: Annotated[AntsTask, task_loader(load_task)] = Field(
+        default_factory=AntsTask, description="the world: a task file, a shipped task's name "
+        "(default, small, one-pheromone, utility, ...) or its fields")
+    steps: int = Field(2000, ge=1, le=MAX_HORIZON, description="horizon of each evaluation")
+    seeds: int = Field(1, ge=1, le=MAX_WORLDS, description="worlds per individual and generation")
 
 
 class AntsProblem:

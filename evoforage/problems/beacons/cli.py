@@ -19,8 +19,8 @@ import time
 from typing import Any
 
 from evoforage.analysis.stats import mean_pm
-from evoforage.argtypes import (MAX_SEED, BadInput, add_output_argument, check_png,
-                                int_option, seed_range)
+from evoforage.argtypes import (MAX_SEED, BadInput, add_output_argument, add_world_flags,
+                                check_png, int_option, seed_range, world_options)
 
 MAX_SEEDS = 1000
 MAX_CHECKPOINTS = 64
@@ -64,11 +64,7 @@ def register(sub: Any) -> None:
                                    "food (--food-to) and/or add an obstacle (--obstacle); every "
                                    "--every steps the trail both ways on the changed world, the "
                                    "delivery rate, and when a trail both ways is back.")
-    a.add_argument("task", nargs="?", default=None, metavar="TASK.yaml",
-                   help="task file, or a shipped task (default, open, small, explore)")
-    a.add_argument("--seeds", default=5, help=f"number of seeds, 1 .. {MAX_SEEDS} (default 5)")
-    a.add_argument("--seed", default=0, help="first seed, 0 .. 2**63-1 (default 0)")
-    a.add_argument("--steps", default=None, help="steps per episode (default: the task's)")
+    add_world_flags(a, "default, open, small, explore", MAX_SEEDS)
     a.add_argument("--change-at", default=None, help="the change comes after this step "
                                                       "(default: half the steps)")
     a.add_argument("--food-to", default=None, metavar="X,Y", help="where the food goes")
@@ -87,11 +83,7 @@ def register(sub: Any) -> None:
                        "each beacon failure rate alone and each robot failure rate alone "
                        "(probabilities a step); food delivered, trails, beacons and robots "
                        "left at the end.")
-    f.add_argument("task", nargs="?", default=None, metavar="TASK.yaml",
-                   help="task file, or a shipped task (default, open, small, explore)")
-    f.add_argument("--seeds", default=5, help=f"number of seeds, 1 .. {MAX_SEEDS} (default 5)")
-    f.add_argument("--seed", default=0, help="first seed, 0 .. 2**63-1 (default 0)")
-    f.add_argument("--steps", default=None, help="steps per episode (default: the task's)")
+    add_world_flags(f, "default, open, small, explore", MAX_SEEDS)
     f.add_argument("--beacon-rates", default="0,0.0001,0.0003,0.001,0.003",
                    help="beacon failure rates, comma-separated, each in [0, 1], at most "
                         f"{MAX_RATES} (default 0,0.0001,0.0003,0.001,0.003)")
@@ -169,11 +161,7 @@ def cmd_adapt(args: argparse.Namespace) -> int:
     from .reference import check_obstacle, check_site
 
     try:
-        seeds = list(seed_range(args.seeds, args.seed, MAX_SEEDS))
-        check_png(args.output, [args.task])
-        task = load_task(args.task)
-        steps = task.steps if args.steps is None else int_option(args.steps, "--steps", 2,
-                                                                 MAX_STEPS)
+        seeds, task, steps = world_options(args, load_task, MAX_SEEDS, MAX_STEPS, min_steps=2)
         change_at = (steps // 2 if args.change_at is None
                      else int_option(args.change_at, "--change-at", 1, steps - 1))
         every = int_option(args.every, "--every", 1, steps)
@@ -243,11 +231,7 @@ def cmd_failures(args: argparse.Namespace) -> int:
     from .config import MAX_STEPS, load_task
 
     try:
-        seeds = list(seed_range(args.seeds, args.seed, MAX_SEEDS))
-        check_png(args.output, [args.task])
-        task = load_task(args.task)
-        steps = task.steps if args.steps is None else int_option(args.steps, "--steps", 1,
-                                                                 MAX_STEPS)
+        seeds, task, steps = world_options(args, load_task, MAX_SEEDS, MAX_STEPS)
         beacon_rates = _numbers(args.beacon_rates, "--beacon-rates", 0, 0.0, 1.0)
         robot_rates = _numbers(args.robot_rates, "--robot-rates", 0, 0.0, 1.0)
         if not 1 <= len(beacon_rates) + len(robot_rates) <= MAX_RATES:

@@ -9,6 +9,7 @@ import json
 from evoforage.argtypes import bounded_int
 from evoforage.problems import ProblemPlugin
 from evoforage.problems.beacons.problem import PRESETS, BeaconsExperiment, BeaconsProblem
+from evoforage.problems.settings import add_world_arguments
 from evoforage.problems.stored import best_recorded
 
 
@@ -21,15 +22,7 @@ class BeaconsPlugin(ProblemPlugin):
     default_preset = "quick"
 
     def add_arguments(self, parser) -> None:
-        parser.add_argument("--task", metavar="TASK.yaml",
-                            help="the world: a task file or a shipped task (default, open, "
-                                 "small, explore); default: the preset's")
-        parser.add_argument("--steps", type=bounded_int(1, 1_000_000),
-                            help="horizon of each evaluation, 1 .. 1000000 (default: the "
-                                 "preset's)")
-        parser.add_argument("--seeds", type=bounded_int(1, 1000),
-                            help="worlds per individual and generation, 1 .. 1000 (default: "
-                                 "the preset's)")
+        add_world_arguments(parser, "default, open, small, explore")
 
     def labels(self, exp: BeaconsExperiment) -> dict[str, str]:
         return {"task": exp.task.name}

@@ -14,12 +14,14 @@ rules is made on (``evoforage beacons policy``).
 
 from __future__ import annotations
 
-from pydantic import Field, field_validator
+from typing import Annotated
+
+from pydantic import Field
 
 from evoforage.engine.records import EvaluationRecord, GenerationRecords, assign_each_alone
 from evoforage.engine.rng import evaluation_seed
-from evoforage.errors import ConfigError
 from evoforage.problems import ExperimentBase
+from evoforage.problems.settings import MAX_HORIZON, MAX_WORLDS, task_loader
 from evoforage.primitives.beacons import build_psets
 
 from .config import BeaconsTask, load_task
@@ -43,21 +45,11 @@ class BeaconsExperiment(ExperimentBase):
     """A resolved beacons evolution, as stored in the run database (the task in full, so a
     run replays without its task file)."""
 
-    task: BeaconsTask = Field(default_factory=BeaconsTask, description="the world: a task "
-                              "file, a shipped task's name (default, open, small, explore) or "
-                              "its fields")
-    steps: int = Field(1500, ge=1, le=1_000_000, description="horizon of each evaluation")
-    seeds: int = Field(1, ge=1, le=1000, description="worlds per individual and generation")
-
-    @field_validator("task", mode="before")
-    @classmethod
-    def _load(cls, value):
-        if isinstance(value, str):
-            try:
-                return load_task(value)
-            except (ConfigError, OSError) as err:
-                raise ValueError(str(err)) from None
-        return value
+    task: Annotated[BeaconsTask, task_loader(load_task)] = Field(
+        default_factory=BeaconsTask, description="the world: a task file, a shipped task's "
+        "name (default, open, small, explore) or its fields")
+    steps: int = Field(1500, ge=1, le=MAX_HORIZON, description="horizon of each evaluation")
+    seeds: int = Field(1, ge=1, le=MAX_WORLDS, description="worlds per individual and generation")
 
 
 def training_seed(run_seed: int, generation: int, world: int) -> int:
