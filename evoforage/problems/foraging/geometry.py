@@ -411,7 +411,8 @@ def cone_readings(robots, mounts, column, scene, dist, kind, out):
     and ``kind`` (N, K) are scratch.
     """
     sense_cones(robots, mounts, scene, dist, kind)
-    measured, mount_range, dead_zone = robots.measured, mounts.range, mounts.dead_zone
+    measured, bearing, mount_range = robots.measured, mounts.bearing, mounts.range
+    dead_zone, report_kind = mounts.dead_zone, mounts.report_kind
     for i in range(dist.shape[0]):
         if not measured[i]:
             continue
@@ -425,8 +426,8 @@ def cone_readings(robots, mounts, column, scene, dist, kind, out):
                 v = 1.0 - (d - dead_zone[k]) / (mount_range[k] - dead_zone[k])
                 out[i, c, 0] = min(max(v, 0.0), 1.0)
                 out[i, c, 1] = d
-            out[i, c, 2] = mounts.bearing[k]
-            out[i, c, 3] = kind[i, k] if mounts.report_kind[k] else 0.0
+            out[i, c, 2] = bearing[k]
+            out[i, c, 3] = kind[i, k] if report_kind[k] else 0.0
 
 
 @njit(cache=True)
