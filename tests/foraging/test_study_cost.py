@@ -119,7 +119,9 @@ def test_foraging_cost_from_a_study_database(tmp_path, capsys):
     # at a given cost a step: the episode lengths measured, the hours scaled to that cost
     assert main(["foraging", "cost", str(study), "--db", str(db), "--workers", "4",
                  "--us-per-step", "10", "--json"]) == 0
-    (at_10,) = json.loads(capsys.readouterr().out)["projected"]
+    given = json.loads(capsys.readouterr().out)
+    (at_10,) = given["projected"]
+    assert given["measured"] == out["measured"] and given["us_per_step_given"] == 10
     assert at_10["hours"] == pytest.approx(four["hours"] * 10 / out["measured"]["us_per_step"])
     assert main(["foraging", "cost", str(study), "--db", str(db), "--us-per-step", "-1"]) == 2
     assert "--us-per-step" in capsys.readouterr().err

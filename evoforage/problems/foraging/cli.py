@@ -7,6 +7,7 @@ factors, cell by cell)."""
 from __future__ import annotations
 
 import sys
+from dataclasses import replace
 from pathlib import Path
 
 from evoforage.argtypes import (SEED_DEFAULT, WORKERS_CEILING, add_output_argument, bounded_int,
@@ -146,12 +147,13 @@ def cmd_cost(args) -> int:
         measured = measure(open_db(args.db), args.run)
     except ValueError as err:
         raise ConfigError(args.db, None, "", str(err)) from None
-    measured_per_step, measured_wall = measured.seconds_per_step, measured.wall_seconds
+    costed = measured  # what the projection takes a step to cost
     if args.us_per_step is not None:  # the episode lengths measured, the cost given
         if not 0 < args.us_per_step <= 1e6:
             raise ConfigError("--us-per-step", None, "", f"must be in (0, 1000000] µs, not "
                               f"{args.us_per_step:g}")
-        measured.wall_seconds = args.us_per_step * 1e-6 * measured.critical_steps
+        costed = replace(measured,
+                         wall_seconds=args.us_per_step * 1e-6 * measured.critical_steps)
     from evoforage.engine.evaluators import default_in_flight
     from evoforage.problems.foraging.problem import ForagingProblem
 
@@ -159,17 +161,18 @@ def cmd_cost(args) -> int:
         experiments[0].gp.population)
     projections = []
     for w in args.workers or [2, 64]:
-        projections.append(project(measured, experiments, w))
+        projections.append(project(costed, experiments, w))
         flight = args.runs_in_flight or default_in_flight(w, per_generation)
         if flight > 1 and len(experiments) > 1:
-            projections.append(project(measured, experiments, w, in_flight=flight))
+            projections.append(project(costed, experiments, w, in_flight=flight))
     if args.json:
-        print_json({"measured": measured.to_dict(), "study": name, "projected": projections})
+        print_json({"measured": measured.to_dict(), "us_per_step_given": args.us_per_step,
+                    "study": name, "projected": projections})
         return 0
     m = measured
     print(f"measured in {args.db}{' (the runs given)' if args.run else ''}: {m.runs} runs, "
           f"{m.evaluations:,} evaluations, {m.world_steps:,} world steps in "
-          f"{measured_wall / 60:.1f} min of wall time: {1e6 * measured_per_step:.1f} µs a "
+          f"{m.wall_seconds / 60:.1f} min of wall time: {1e6 * m.seconds_per_step:.1f} µs a "
           f"world step on one worker, everything included"
           + (f"; projected at {args.us_per_step:g} µs a step" if args.us_per_step else ""))
     first = projections[0]
