@@ -16,7 +16,7 @@ from evoforage.analysis.palette import OKABE_ITO
 from evoforage.errors import StoreError
 from evoforage.problems.sharing.layout import wall_grid
 from evoforage.problems.sharing.results import (
-    LearnerRun, plot_curves, plot_heatmaps, plot_threshold,
+    LearnerRun, plot_curves, plot_heatmaps, plot_settings, plot_threshold,
 )
 
 SETTING = json.dumps({"steps": 2000, "run": {"agent": {
@@ -24,7 +24,7 @@ SETTING = json.dumps({"steps": 2000, "run": {"agent": {
     "resets": "terminal", "insert_priority": "max"}}})
 
 
-def run(run_id, type_, task, window, history, visits=True, agents=3):
+def run(run_id, type_, task, window, history, visits=True, agents=3, setting=SETTING):
     rng = np.random.default_rng(run_id)
     steps = np.arange(100, 2001, 100)
     average = np.cumsum(rng.uniform(0, 0.02, (len(steps), agents)), axis=0)
@@ -33,7 +33,7 @@ def run(run_id, type_, task, window, history, visits=True, agents=3):
     return LearnerRun(run_id=run_id, type=type_, task=task, window=window, history=history,
                       seed=run_id, steps=steps, moving_average=average,
                       final=average[-1], first_above=np.array([300, 900, -1][:agents]),
-                      visits=counts, setting=SETTING, wall_seconds=1.0)
+                      visits=counts, setting=setting, wall_seconds=1.0)
 
 
 def smoke_like():
@@ -121,3 +121,32 @@ def test_a_smoke_study_s_lone_panel_is_one_column_with_every_text_inside_the_can
             box = artist.get_window_extent(renderer)
             assert (box.x0 >= -1 and box.x1 <= canvas.x1 + 1 and box.y0 >= -1
                     and box.y1 <= canvas.y1 + 1), (getattr(artist, "get_text", str)(), box)
+
+
+BOOTSTRAP = SETTING.replace('"terminal"', '"bootstrap"')
+
+
+def test_two_settings_share_a_panel_per_vision_solid_against_dashed():
+    types = ("PS-None", "PS-US", "PS-PS")
+    terminal = [run(k, ty, 1, 3, v, setting=SETTING) for k, (ty, v) in
+                enumerate([(ty, v) for ty in types for v in (1, 5)] * 2)]
+    bootstrap = [run(100 + k, ty, 1, 3, 1, setting=BOOTSTRAP) for k, ty in
+                 enumerate(types * 3)] + [run(200, "PS-PUS", 1, 3, 1, setting=BOOTSTRAP)]
+    fig = plot_settings(terminal, bootstrap)
+    assert one_line(fig) == "Task 1 under two settings"
+    (ax,) = fig.axes  # only 3 x 3 x 1 is in both; PS-PUS is not compared
+    lines = ax.get_lines()
+    assert [(ln.get_color(), ln.get_linestyle()) for ln in lines] == [
+        (OKABE_ITO[k], style) for k in (0, 1, 2) for style in ("-", "--")]
+    (legend,) = fig.legends
+    assert [t.get_text() for t in legend.get_texts()] == [
+        "PS-None", "PS-US", "PS-PS", "solid: resets terminal (2 runs each)",
+        "dashed: resets bootstrap (3 runs each)"]
+
+
+def test_two_settings_refuse_one_setting_twice_and_no_shared_vision():
+    runs = [run(k, "PS-None", 1, 3, 1) for k in range(2)]
+    with pytest.raises(StoreError, match="same setting"):
+        plot_settings(runs, [run(9, "PS-None", 1, 3, 1)])
+    with pytest.raises(StoreError, match="share no vision of task 1.*task 1 vision 9x5"):
+        plot_settings(runs, [run(9, "PS-None", 1, 9, 5, setting=BOOTSTRAP)])

@@ -234,6 +234,25 @@ def test_table_and_plot_read_a_database_on_a_read_only_share(finished, tmp_path,
         os.chmod(share, 0o755)
 
 
+def test_plot_settings_takes_a_second_study_and_refuses_the_same_one(finished, tmp_path, capsys):
+    out = str(tmp_path / "s.png")
+    for argv, message in (
+            (["settings", "--db", str(finished), "-o", out], "--against"),
+            (["curves", "--db", str(finished), "--against", str(finished), "-o", out],
+             "--against"),
+            (["settings", "--db", str(finished), "--against", str(finished), "-o", out],
+             "same setting"),
+            (["settings", "--db", str(finished), "--against", str(tmp_path / "none.db"), "-o",
+              out], "no run database"),
+            (["settings", "--db", str(tmp_path / "none.db"), "--against", str(finished), "-o",
+              str(finished)], "--output")):
+        capsys.readouterr()
+        assert main(["sharing", "plot", *argv]) == 2
+        err = capsys.readouterr().err
+        assert message in err and len(err.strip().splitlines()) == 1 and "Traceback" not in err
+    assert not (tmp_path / "s.png").exists()
+
+
 @pytest.mark.parametrize("argv, message", [
     (["sharing", "study", "--workers", "100000"], "--workers: must be between 1 and"),
     (["bench", "--problem", "sharing", "--workers", "100000"], "--workers: must be between 1 and"),

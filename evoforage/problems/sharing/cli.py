@@ -87,17 +87,22 @@ def register(sub) -> None:
                       help="print the rewards as a Markdown table (task x vision by type)")
     t.set_defaults(func=cmd_table)
 
-    p = sub.add_parser("plot", help="the study's figures: curves, threshold, heatmaps",
+    p = sub.add_parser("plot", help="the study's figures: curves, threshold, heatmaps, "
+                                    "settings",
                        description="curves: learning curves (the thesis's Figures 5.1/5.4/5.7); "
                                    "threshold: best and worst agent of each run (Figure 5.2); "
-                                   "heatmaps: where trained agents go (Figure 5.3).")
-    p.add_argument("kind", choices=["curves", "threshold", "heatmaps"])
+                                   "heatmaps: where trained agents go (Figure 5.3); settings: "
+                                   "PS-None, PS-US and PS-PS of --db (solid) against a study "
+                                   "under another setting, --against (dashed).")
+    p.add_argument("kind", choices=["curves", "threshold", "heatmaps", "settings"])
     p.add_argument("--db", default=DEFAULT_DB, help=f"run database (default {DEFAULT_DB})")
+    p.add_argument("--against", default=None, metavar="DB",
+                   help="settings: the other study's run database")
     add_output_argument(p, required=True, aliases=("--out",), metavar="FIGURE.png",
                         help="the picture to write (.png, .pdf or .svg)")
     p.add_argument("--task", type=int, choices=[1, 2, 3], default=None,
                    help="threshold: the task (default: the first the database holds, 1 in a "
-                        "whole study)")
+                        "whole study); settings: the task (default 1)")
     p.add_argument("--vision", default=None,
                    help="threshold: the vision NxH (default: the first the database holds, "
                         "3x1 in a whole study)")
@@ -235,7 +240,7 @@ def cmd_plot(args: argparse.Namespace) -> int:
     import matplotlib
 
     matplotlib.use("Agg")  # a file is written: no display needed
-    from .results import load_runs, plot_curves, plot_heatmaps, plot_threshold
+    from .results import load_runs, plot_curves, plot_heatmaps, plot_settings, plot_threshold
     from .study import AGENT_TYPE_NAMES, parse_vision
 
     out = Path(args.output)
@@ -244,7 +249,11 @@ def cmd_plot(args: argparse.Namespace) -> int:
                           f"{args.output!r}")
     if not out.parent.is_dir():
         raise ConfigError("--output", None, "", f"directory {str(out.parent)!r} does not exist")
-    check_writable(out, [db_path(args.db)], "--output")
+    inputs = [db_path(args.db)] + ([db_path(args.against)] if args.against else [])
+    check_writable(out, inputs, "--output")
+    if (args.kind == "settings") != (args.against is not None):
+        raise ConfigError("--against", None, "", "is given with `sharing plot settings`, and "
+                          "only there")
     vision = None
     if args.vision is not None:
         n, h = parse_vision(args.vision)
@@ -254,12 +263,18 @@ def cmd_plot(args: argparse.Namespace) -> int:
     runs = load_runs(db_path(args.db))
     if not runs:
         raise ConfigError("--db", None, "", f"{args.db} holds no finished DQN study run")
-    if args.kind == "curves":
+    if args.kind == "settings":
+        other = load_runs(db_path(args.against))
+        if not other:
+            raise ConfigError("--against", None, "", f"{args.against} holds no finished DQN "
+                              f"study run")
+        fig = plot_settings(runs, other, task=args.task or 1)
+    elif args.kind == "curves":
         fig = plot_curves(runs)
     elif args.kind == "threshold":
         fig = plot_threshold(runs, task=args.task, vision=vision)
     else:
         fig = plot_heatmaps(runs, args.agent_type)
-    save_figure(fig, out, [db_path(args.db)], "--output", dpi=110)
+    save_figure(fig, out, inputs, "--output", dpi=110)
     print(f"wrote {out}")
     return 0

@@ -439,6 +439,84 @@ def plot_curves(runs: list[LearnerRun]):
     return fig
 
 
+#: the types the two-settings figure compares: no sharing, random and prioritised sharing
+COMPARED_TYPES = ("PS-None", "PS-US", "PS-PS")
+
+
+def _settings_apart(a: str, b: str) -> tuple[str, str]:
+    """What tells two runs' settings apart, as ``name value`` of each side."""
+    def flat(d, prefix=""):
+        out = {}
+        for k, v in d.items():
+            if isinstance(v, dict):
+                out.update(flat(v, f"{prefix}{k}."))
+            else:
+                out[f"{prefix}{k}"] = v
+        return out
+
+    fa, fb = flat(json.loads(a)), flat(json.loads(b))
+    keys = sorted(k for k in set(fa) | set(fb) if fa.get(k) != fb.get(k))
+    return (", ".join(f"{k.rsplit('.', 1)[-1]} {fa.get(k)}" for k in keys),
+            ", ".join(f"{k.rsplit('.', 1)[-1]} {fb.get(k)}" for k in keys))
+
+
+def plot_settings(runs: list[LearnerRun], other: list[LearnerRun], task: int = 1,
+                  types=COMPARED_TYPES):
+    """Two studies that differ in one setting (e.g. the reset rule) in one figure: a panel per
+    vision both hold on ``task``, each type's mean moving average over its runs, solid for
+    ``runs`` and dashed for ``other``, one colour per type."""
+    if {r.setting for r in runs} & {r.setting for r in other}:
+        raise StoreError("the two databases hold runs of the same setting; --against takes a "
+                         "study that differs in one (e.g. --resets)")
+    solid, dashed = configurations(runs), configurations(other)
+    visions = sorted({v for t, v, ty in solid if t == task and ty in types}
+                     & {v for t, v, ty in dashed if t == task and ty in types}, key=_vorder)
+    if not visions:
+        raise StoreError(f"the two databases share no vision of task {task} with "
+                         f"{', '.join(types)}: the first {_held(solid, 'these')}; the second "
+                         f"{_held(dashed, 'these')}")
+    label_a, label_b = _settings_apart(runs[0].setting, other[0].setting)
+    fig, axes = _grid(1, len(visions), width=3.1 if len(visions) == 1 else 3.6, height=2.6,
+                      extra_height=1.1)
+    for ax, vision in zip(axes[0], visions):
+        n, h = vision.split("x")
+        ax.set_title(f"task {task}, {n} x {n} x {h}", fontsize=9)
+        ax.axvspan(*EARLY_WINDOW, color="grey", alpha=0.12, lw=0)
+        for ty in types:
+            for configs, style in ((solid, "-"), (dashed, "--")):
+                group = configs.get((task, vision, ty))
+                if not group:
+                    continue
+                curves = np.array([np.mean(r.moving_average, axis=1) for r in group])
+                keep = ~np.isnan(curves).any(axis=0)
+                ax.plot(group[0].steps[keep], curves[:, keep].mean(axis=0), color=COLOURS[ty],
+                        ls=style, lw=1.1)
+        _step_axis(ax)
+        ax.grid(alpha=0.3)
+    axes[0][0].set_ylabel("moving-average reward")
+    from matplotlib.lines import Line2D
+
+    handles = [Line2D([], [], color=COLOURS[ty], lw=1.5) for ty in types] + [
+        Line2D([], [], color="0.3", ls="-"), Line2D([], [], color="0.3", ls="--")]
+    runs_of = {}
+    for configs in (solid, dashed):
+        for (t, v, ty), group in configs.items():
+            if t == task and v in visions and ty in types:
+                runs_of.setdefault(id(configs), set()).add(len(group))
+    n_a, n_b = (", ".join(str(k) for k in sorted(runs_of[id(c)])) for c in (solid, dashed))
+    low, high = EARLY_WINDOW
+    footer = _title(fig, f"Task {task} under two settings", describe_setting(runs[0].setting),
+                    f"lines: the mean over runs; grey: the early window ({low:,}-{high:,} "
+                    f"steps); the setting of the solid lines")
+    fig.legend(handles, list(types) + [f"solid: {label_a} ({n_a} runs each)",
+                                       f"dashed: {label_b} ({n_b} runs each)"],
+               loc="lower center", ncol=2, fontsize=6, frameon=False,
+               bbox_to_anchor=(0.5, footer))
+    rows = math.ceil(len(handles) / 2)  # the legend's, 6-pt lines
+    fig.tight_layout(rect=(0, footer + rows * 6 * 1.5 / 72 / fig.get_figheight(), 1, 1))
+    return fig
+
+
 def _threshold_block(configs, task, vision) -> tuple[int, str]:
     """The task and vision the threshold figure shows: the ones asked for, or (None) the first
     the database holds, in the thesis's order; a StoreError that lists what it holds."""
