@@ -83,7 +83,8 @@ def test_a_sweep_stopped_by_sigterm_says_how_to_resume_and_resumes(tmp_path, cap
     import time
 
     study, db = write_study(tmp_path), tmp_path / "s.db"
-    study.write_text(study.read_text().replace("generations: 2", "generations: 30"))
+    # long enough that a poller slowed by a loaded host still sees run 1 in progress
+    study.write_text(study.read_text().replace("generations: 2", "generations: 200"))
     with (tmp_path / "err").open("w") as err:
         proc = subprocess.Popen([sys.executable, "-m", "evoforage.cli", "sweep", str(study),
                                  "--db", str(db), "--quiet"], stdout=subprocess.DEVNULL,
@@ -100,14 +101,14 @@ def test_a_sweep_stopped_by_sigterm_says_how_to_resume_and_resumes(tmp_path, cap
         os.kill(proc.pid, signal.SIGTERM)
         assert proc.wait(timeout=60) == 130
     lines = (tmp_path / "err").read_text().strip().splitlines()
-    # 30 generations: the kill lands inside run 1 (between two runs: the test below)
+    # 200 generations: the kill lands inside run 1 (between two runs: the test below)
     assert lines[-1] == "interrupted: run the same command again to resume the study at run 1"
     conn = sqlite3.connect(db)
     assert conn.execute("SELECT run_id, status FROM runs").fetchall() == [(1, "interrupted")]
     assert main(["sweep", str(study), "--db", str(db), "--quiet"]) == 0
     assert "resuming run 1" in capsys.readouterr().err
     assert conn.execute("SELECT status, generations_done FROM runs").fetchall() == \
-        [("finished", 30)] * 4
+        [("finished", 200)] * 4
 
 
 def test_a_sweep_interrupted_between_two_runs_says_how_to_resume(tmp_path, capsys, monkeypatch):
